@@ -1,0 +1,128 @@
+"""GaussianAvatars / 3DGS ``point_cloud.ply`` <-> Gaussian table, bit-exact both ways.
+
+plyfile does the PLY parsing; this module checks that the file holds what a Gaussian avatar
+must (DESIGN section 2) and names the file and property when it does not.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from plyfile import PlyData, PlyElement
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.errors import AvatarInputError
+
+BINDING_PROPERTY = "binding_0"
+_MAX_EXACT_FLOAT_INT = 2**24  # float32 holds every integer below this exactly
+_REQUIRED = [*gt.POSITION, *gt.F_DC, gt.OPACITY, *gt.SCALE, *gt.ROTATION]
+_REST = re.compile(r"^f_rest_(\d+)$")
+
+
+def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = None) -> pd.DataFrame:
+    """Parse PLY bytes into a validated Gaussian table; ``source`` names the file in errors."""
+    source = str(source)
+    try:
+        ply = PlyData.read(io.BytesIO(data))
+    except Exception as exc:  # plyfile raises several types for malformed or truncated files
+        raise AvatarInputError(source, None, f"expected a readable binary PLY file ({type(exc).__name__}: {exc})") from exc
+    try:
+        vertex = ply["vertex"]
+    except KeyError as exc:
+        raise AvatarInputError(source, "vertex", "expected a 'vertex' element holding the Gaussians") from exc
+    array = vertex.data
+    names = list(array.dtype.names or ())
+    for name in _REQUIRED:
+        if name not in names:
+            raise AvatarInputError(source, name, "missing property (a Gaussian PLY needs x y z f_dc_* opacity scale_* rot_*)")
+    rest_ids = sorted(int(m.group(1)) for n in names if (m := _REST.match(n)))
+    degree = gt.sh_degree_from_rest(len(rest_ids), source)
+    if rest_ids != list(range(len(rest_ids))):
+        raise AvatarInputError(source, "f_rest_*", f"expected f_rest_0..f_rest_{len(rest_ids) - 1} without gaps")
+    known = set(gt.float_columns(degree)) | {BINDING_PROPERTY}
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise AvatarInputError(source, unknown[0], f"unexpected property; a Gaussian PLY has only {sorted(known)}")
+
+    columns: dict[str, np.ndarray] = {}
+    for name in gt.float_columns(degree):
+        if name not in names:  # normals are optional (some exporters drop them); they are zeros
+            columns[name] = np.zeros(len(array), dtype=np.float32)
+            continue
+        values = array[name]
+        if values.dtype.kind != "f" or values.dtype.itemsize != 4:
+            raise AvatarInputError(source, name, f"expected float32, found {values.dtype}")
+        _check_finite(values, source, name)
+        columns[name] = values.astype(np.float32, copy=False)
+    _check_quaternions(np.stack([columns[c] for c in gt.ROTATION], axis=1), source)
+    if BINDING_PROPERTY in names:
+        columns[gt.BINDING] = _binding(array[BINDING_PROPERTY], source)
+    return gt.make_table(
+        columns,
+        avatar_id=avatar_id or Path(source).parent.name,
+        sh_degree=degree,
+        source_sha256=hashlib.sha256(data).hexdigest(),
+        source_file=source,
+        frame="local" if gt.BINDING in columns else "global",
+    )
+
+
+def write_gaussian_ply(table: pd.DataFrame) -> bytes:
+    """Serialise a Gaussian table as a binary little-endian PLY in GaussianAvatars property order."""
+    gt.validate_table(table)
+    degree = gt.sh_degree_of(table)
+    names = gt.float_columns(degree)
+    has_binding = gt.BINDING in table.columns
+    dtype = [(n, "<f4") for n in names] + ([(BINDING_PROPERTY, "<f4")] if has_binding else [])
+    out = np.empty(len(table), dtype=dtype)
+    for name in names:
+        out[name] = table[name].to_numpy(dtype=np.float32)
+    if has_binding:
+        binding = table[gt.BINDING].to_numpy()
+        if len(binding) and binding.max() >= _MAX_EXACT_FLOAT_INT:
+            raise AvatarInputError(table.attrs.get(gt.ATTR_SOURCE), gt.BINDING, "face index too large for float32 binding_0")
+        out[BINDING_PROPERTY] = binding.astype(np.float32)
+    buffer = io.BytesIO()
+    PlyData([PlyElement.describe(out, "vertex")], text=False, byte_order="<").write(buffer)
+    return buffer.getvalue()
+
+
+def _check_finite(values: np.ndarray, source: str, name: str) -> None:
+    bad = ~np.isfinite(values)
+    if bad.any():
+        raise AvatarInputError(
+            source, name, f"expected finite values, found {int(bad.sum())} NaN/inf (first at vertex {int(np.argmax(bad))})"
+        )
+
+
+def _check_quaternions(quats: np.ndarray, source: str) -> None:
+    norms = np.linalg.norm(quats.astype(np.float64), axis=1)
+    zero = norms < 1e-12
+    if zero.any():
+        raise AvatarInputError(
+            source,
+            "rot_0..rot_3",
+            f"expected non-zero quaternions, found {int(zero.sum())} of length 0 (first at vertex {int(np.argmax(zero))})",
+        )
+
+
+def _binding(values: np.ndarray, source: str) -> np.ndarray:
+    if values.dtype.kind not in "fiu":
+        raise AvatarInputError(source, BINDING_PROPERTY, f"expected a numeric face index, found {values.dtype}")
+    if values.dtype.kind == "f":
+        _check_finite(values, source, BINDING_PROPERTY)
+    as_int = values.astype(np.int64)
+    if values.dtype.kind == "f" and not np.array_equal(as_int, values):
+        first = int(np.argmax(as_int != values))
+        raise AvatarInputError(source, BINDING_PROPERTY, f"expected whole face indices, found {values[first]} at vertex {first}")
+    if len(as_int) and (as_int.min() < 0 or as_int.max() >= _MAX_EXACT_FLOAT_INT):
+        first = int(np.argmax((as_int < 0) | (as_int >= _MAX_EXACT_FLOAT_INT)))
+        raise AvatarInputError(
+            source, BINDING_PROPERTY, f"expected face indices in 0..2^24, found {as_int[first]} at vertex {first}"
+        )
+    return as_int.astype(np.int32)

@@ -1,0 +1,45 @@
+"""A throwaway copy of this Kedro project (real conf, tiny parameters) to run pipelines in."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+import yaml
+from kedro.framework.session import KedroSession
+from kedro.framework.startup import bootstrap_project
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+TINY = {"synthesize": {"count": 2, "prefix": "tiny_", "gaussians_per_avatar": 3000, "timesteps": 4, "seed": 11}}
+
+
+@pytest.fixture
+def project(tmp_path, monkeypatch) -> Path:
+    """A project folder with this repository's conf/base and pyproject, and tiny demo parameters."""
+    root = tmp_path / "project"
+    root.mkdir()
+    shutil.copy(PROJECT_ROOT / "pyproject.toml", root)
+    (root / "src").mkdir()  # the package itself is the installed one
+    shutil.copytree(PROJECT_ROOT / "conf" / "base", root / "conf" / "base")
+    (root / "conf" / "local").mkdir()
+    shutil.copy(PROJECT_ROOT / "conf" / "logging.yml", root / "conf")
+    for overrides in TINY.items():
+        name, values = overrides
+        (root / "conf" / "local" / f"parameters_{name}.yml").write_text(yaml.safe_dump({name: values}))
+    monkeypatch.chdir(root)
+    monkeypatch.setenv("KEDRO_DISABLE_TELEMETRY", "true")
+    return root
+
+
+@pytest.fixture
+def run_pipeline(project) -> Callable[..., dict]:
+    """Run a registered pipeline of the project copy through a real KedroSession."""
+
+    def run(name: str, **runtime_params) -> dict:
+        bootstrap_project(project)
+        with KedroSession.create(project_path=project, runtime_params=runtime_params or None) as session:
+            return session.run(pipeline_names=[name])
+
+    return run
