@@ -95,7 +95,7 @@ def sample_appearance(rng: np.random.Generator, index: int) -> Appearance:
         skin=tuple(skin),
         hair=HAIR_COLOURS[(index * 5 + 1) % len(HAIR_COLOURS)],
         iris=IRIS_COLOURS[index % len(IRIS_COLOURS)],
-        cloth=CLOTH_COLOURS[(index * 2 + 1) % len(CLOTH_COLOURS)],
+        cloth=CLOTH_COLOURS[index % len(CLOTH_COLOURS)],
         lips=tuple(np.clip(skin * np.array([0.95, 0.62, 0.62]) + np.array([0.05, 0.0, 0.02]), 0, 1)),
         has_beard=beard,
         has_mustache=mustache,
@@ -244,9 +244,12 @@ def _sample_part(name, face, n, tri, frames, area, app, mesh, rng) -> dict[str, 
         psi, tilt = rng.uniform(0, np.pi, n), np.zeros(n)
         rgb = _flat_colour(name, points, app, mesh, rng)
     mu[:, 1] += offset / k
+    rgb = rgb * _baked_light(rot[:, :, 1])[:, None]
     quat = Rotation.from_euler("zy", np.stack([tilt, psi], 1)).as_quat(scalar_first=True)
     opacity = rng.uniform(*opacity_range, n)
-    rest = rng.normal(0, sh_sigma, (n, 3, 15)) * np.array([1.0] * 3 + [0.6] * 5 + [0.4] * 7)
+    # view-dependent colour is mostly a change of brightness (sheen), a little of hue
+    shared = rng.normal(0, sh_sigma, (n, 1, 15))
+    rest = (shared + rng.normal(0, 0.25 * sh_sigma, (n, 3, 15))) * np.array([1.0] * 3 + [0.6] * 5 + [0.4] * 7)
     dc = gt.dc_from_rgb(np.clip(rgb, 0.01, 0.99))
     columns = {name_: mu[:, i] for i, name_ in enumerate(gt.POSITION)}
     columns.update({c: np.zeros(n) for c in gt.NORMAL})
@@ -257,6 +260,14 @@ def _sample_part(name, face, n, tri, frames, area, app, mesh, rng) -> dict[str, 
     columns.update({c: quat[:, i] for i, c in enumerate(gt.ROTATION)})
     columns[gt.BINDING] = face
     return columns
+
+
+LIGHT = np.array([0.35, 0.55, 0.75]) / np.linalg.norm([0.35, 0.55, 0.75])
+
+
+def _baked_light(normals: np.ndarray) -> np.ndarray:
+    """Captured avatars carry the studio's shading in their colours: a soft key light from above-left."""
+    return 0.58 + 0.5 * np.clip(normals @ LIGHT, 0.0, 1.0)
 
 
 def _flat_colour(name, points, app, mesh, rng) -> np.ndarray:

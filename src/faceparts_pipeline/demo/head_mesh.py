@@ -198,7 +198,7 @@ def eye_center(ident: Identity, side: float) -> np.ndarray:
     x = side * ident.eye_spacing
     skin_z = ident.head_depth_front * np.sqrt(max(1 - (x / ident.head_width) ** 2, 0.0))
     skin_z += float(face_relief(np.array([x]), np.array([EYE_LEVEL]), ident)[0])
-    return np.array([x, EYE_LEVEL, skin_z + 0.0035 - EYE_RADIUS])
+    return np.array([x, EYE_LEVEL, skin_z + 0.0055 - EYE_RADIUS])
 
 
 def _eyeball(center: np.ndarray) -> np.ndarray:

@@ -48,7 +48,9 @@ def face_regions(mesh: hm.HeadMesh) -> dict[str, np.ndarray]:
     put("forehead", facing & (y > hm.BROW_LEVEL + 0.008))
     for side, name in ((1.0, "left_cheek"), (-1.0, "right_cheek")):
         put(name, facing & (side * x > 0.022) & (y < hm.EYE_LEVEL - 0.012) & (y > hm.MOUTH - 0.004))
-    lower = (y < hm.MOUTH + 0.004) | ((y < hm.EYE_LEVEL - 0.036) & (np.abs(x) > 0.036))
+    # the beard's upper edge rises from the mouth corners towards the sideburns
+    edge = np.minimum(hm.MOUTH + 0.004 + 0.75 * np.clip(np.abs(x) - 0.028, 0, None), hm.EYE_LEVEL - 0.034)
+    lower = y < edge
     put("beard_zone", head & (front > -0.15) & lower & (y > -0.125))
     put("mustache_zone", facing & (np.abs(x) < 0.027) & (y > hm.MOUTH + 0.0085) & (y < hm.NOSE_TIP - 0.006))
     lips = ((x / 0.022) ** 2 + ((y - hm.MOUTH) / 0.009) ** 2) < 1
@@ -59,7 +61,7 @@ def face_regions(mesh: hm.HeadMesh) -> dict[str, np.ndarray]:
     )
     for side, name in ((1.0, "left_brow"), (-1.0, "right_brow")):
         dx = side * x - 0.032
-        put(name, facing & (np.abs(dx) < 0.022) & (np.abs(y - (hm.BROW_LEVEL + 0.002 - 0.08 * dx**2 / 0.022)) < 0.0075))
+        put(name, facing & (np.abs(dx) < 0.022) & (np.abs(y - (hm.BROW_LEVEL + 0.003 - 6.0 * dx**2 - 0.08 * dx)) < 0.0055 - 0.08 * np.abs(dx)))
     back = np.clip(-front, 0, 1)
     hairline = np.where(front > 0, 0.062 - 0.03 * (1 - front) ** 2, 0.032 - 0.095 * back)
     put("scalp", head & (y > hairline))
