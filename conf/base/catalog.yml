@@ -12,3 +12,16 @@
 "{avatar}.ground_truth":
   type: pandas.ParquetDataset
   filepath: data/01_raw/avatars/{avatar}/ground_truth.parquet
+
+"{avatar}.contact_sheet":
+  type: faceparts_pipeline.datasets.ImageDataset
+  filepath: data/08_reporting/{avatar}/contact_sheet.png
+
+"{avatar}.part_sheet":
+  type: faceparts_pipeline.datasets.ImageDataset
+  filepath: data/08_reporting/{avatar}/ground_truth_parts.png
+
+"{avatar}.animation":
+  type: faceparts_pipeline.datasets.AnimationDataset
+  filepath: data/08_reporting/{avatar}/animation.gif
+  fps: 8

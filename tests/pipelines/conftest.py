@@ -12,7 +12,16 @@ from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
-TINY = {"synthesize": {"count": 2, "prefix": "tiny_", "gaussians_per_avatar": 3000, "timesteps": 4, "seed": 11}}
+TINY = {
+    "synthesize": {"count": 2, "prefix": "tiny_", "gaussians_per_avatar": 3000, "timesteps": 4, "seed": 11},
+    "render": {
+        "image_size": 48,
+        "distance": 0.75,
+        "views": {"front": [0.0, 0.0], "side": [90.0, 0.0]},
+        "sheet_timesteps": 2,
+        "animation": {"image_size": 40, "view": [25.0, 5.0], "fps": 8},
+    },
+}
 
 
 @pytest.fixture
@@ -25,8 +34,7 @@ def project(tmp_path, monkeypatch) -> Path:
     shutil.copytree(PROJECT_ROOT / "conf" / "base", root / "conf" / "base")
     (root / "conf" / "local").mkdir()
     shutil.copy(PROJECT_ROOT / "conf" / "logging.yml", root / "conf")
-    for overrides in TINY.items():
-        name, values = overrides
+    for name, values in TINY.items():
         (root / "conf" / "local" / f"parameters_{name}.yml").write_text(yaml.safe_dump({name: values}))
     monkeypatch.chdir(root)
     monkeypatch.setenv("KEDRO_DISABLE_TELEMETRY", "true")

@@ -1,6 +1,7 @@
-"""Kedro datasets for avatar files: GaussianAvatars / 3DGS PLY and the rig archive."""
+"""Kedro datasets: GaussianAvatars / 3DGS PLY, the rig archive, and pictures (PNG, GIF)."""
 
 from faceparts_pipeline.datasets.avatar_ply_dataset import AvatarPLYDataset
+from faceparts_pipeline.datasets.picture_datasets import AnimationDataset, ImageDataset
 from faceparts_pipeline.datasets.rig_dataset import RigDataset
 
-__all__ = ["AvatarPLYDataset", "RigDataset"]
+__all__ = ["AnimationDataset", "AvatarPLYDataset", "ImageDataset", "RigDataset"]

@@ -141,7 +141,7 @@ def _rings(ident: Identity) -> np.ndarray:
             _ring(
                 ident.head_width * (1 - (1 - ident.jaw_width) * t**1.4),
                 ident.head_depth_front * (1 - 0.24 * t**2),
-                ident.head_depth_back * (1 - 0.5 * t**1.2),
+                ident.head_depth_back * (1 - 0.36 * t**1.2),
                 -ident.chin_drop * t,
                 0.0,
                 phi,

@@ -61,7 +61,12 @@ def face_regions(mesh: hm.HeadMesh) -> dict[str, np.ndarray]:
     )
     for side, name in ((1.0, "left_brow"), (-1.0, "right_brow")):
         dx = side * x - 0.032
-        put(name, facing & (np.abs(dx) < 0.022) & (np.abs(y - (hm.BROW_LEVEL + 0.003 - 6.0 * dx**2 - 0.08 * dx)) < 0.0055 - 0.08 * np.abs(dx)))
+        put(
+            name,
+            facing
+            & (np.abs(dx) < 0.022)
+            & (np.abs(y - (hm.BROW_LEVEL + 0.003 - 6.0 * dx**2 - 0.08 * dx)) < 0.0055 - 0.08 * np.abs(dx)),
+        )
     back = np.clip(-front, 0, 1)
     hairline = np.where(front > 0, 0.062 - 0.03 * (1 - front) ** 2, 0.032 - 0.095 * back)
     put("scalp", head & (y > hairline))

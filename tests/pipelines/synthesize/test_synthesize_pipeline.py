@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from PIL import Image
 from plyfile import PlyData
 
 from faceparts_pipeline import gaussian_table as gt
@@ -20,8 +21,9 @@ DESIGN_ORDER = (
 
 def test_one_namespace_per_avatar():
     pipe = create_pipeline(["a", "b"])
-    assert {n.name for n in pipe.nodes} == {"a.synthesize_avatar", "b.synthesize_avatar"}
-    assert pipe.outputs() == {f"{a}.{d}" for a in "ab" for d in ("point_cloud", "rig", "ground_truth")}
+    assert {n.name for n in pipe.nodes} == {f"{a}.{n}" for a in "ab" for n in ("synthesize_avatar", "draw_avatar")}
+    outputs = ("point_cloud", "rig", "ground_truth", "contact_sheet", "part_sheet", "animation")
+    assert pipe.all_outputs() == {f"{a}.{d}" for a in "ab" for d in outputs}
 
 
 def test_synthesize_writes_avatars_laid_out_like_real_ones(project, run_pipeline):
@@ -40,6 +42,12 @@ def test_synthesize_writes_avatars_laid_out_like_real_ones(project, run_pipeline
         truth = pd.read_parquet(folder / "ground_truth.parquet")
         assert len(truth) == len(table) and truth["part"].notna().all()
         assert globalize(table, rig, 3)[gt.POSITION].abs().max().max() < 0.5  # a metre-scale head
+        pictures = project / "data" / "08_reporting" / avatar
+        assert sorted(p.name for p in pictures.iterdir()) == ["animation.gif", "contact_sheet.png", "ground_truth_parts.png"]
+        with Image.open(pictures / "animation.gif") as gif:
+            assert gif.n_frames == rig.num_timesteps
+        with Image.open(pictures / "contact_sheet.png") as sheet:
+            assert sheet.width > 2 * 48 and sheet.height > 2 * 48  # 2 views x 2 timesteps
 
 
 def test_synthesize_is_deterministic(project, run_pipeline):
