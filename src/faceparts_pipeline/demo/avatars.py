@@ -192,17 +192,17 @@ def synthesize_avatar(avatar_id: str, index: int, num_gaussians: int, num_timest
 
 # Shape statistics per part: (long sigma, thin sigma, normal standoff max, opacity range, SH-rest sigma)
 _HAIRLIKE = {
-    "hair": (0.0065, 0.00045, None, (0.55, 0.9), 0.12),
-    "beard": (0.0032, 0.0003, 0.0045, (0.6, 0.92), 0.10),
-    "mustache": (0.0028, 0.0003, 0.004, (0.6, 0.92), 0.10),
-    "left_eyebrow": (0.0026, 0.0003, 0.0015, (0.65, 0.95), 0.08),
-    "right_eyebrow": (0.0026, 0.0003, 0.0015, (0.65, 0.95), 0.08),
+    "hair": (0.0065, 0.00045, None, (0.35, 0.8), 0.12),
+    "beard": (0.0032, 0.0003, 0.0045, (0.4, 0.85), 0.10),
+    "mustache": (0.0028, 0.0003, 0.004, (0.4, 0.85), 0.10),
+    "left_eyebrow": (0.0026, 0.0003, 0.0015, (0.5, 0.9), 0.08),
+    "right_eyebrow": (0.0026, 0.0003, 0.0015, (0.5, 0.9), 0.08),
 }
 _FLAT = {  # (spacing factor, normal sigma, opacity range, SH-rest sigma)
     "skin": (0.75, 0.00025, (0.9, 0.99), 0.03),
     "lips": (0.75, 0.0002, (0.9, 0.99), 0.06),
-    "left_eye": (0.7, 0.0001, (0.95, 0.995), 0.09),
-    "right_eye": (0.7, 0.0001, (0.95, 0.995), 0.09),
+    "left_eye": (0.6, 0.0, (0.95, 0.995), 0.3),  # wet and specular: strongly view-dependent
+    "right_eye": (0.6, 0.0, (0.95, 0.995), 0.3),
     "clothing": (0.85, 0.0003, (0.95, 0.995), 0.02),
 }
 
@@ -240,9 +240,21 @@ def _sample_part(name, face, n, tri, frames, area, app, mesh, rng) -> dict[str, 
         factor, normal_s, opacity_range, sh_sigma = _FLAT[name]
         offset = rng.normal(0, normal_s, n)
         tangent = factor * spacing * rng.lognormal(0, 0.2, (n, 2))
-        sigma = np.stack([tangent[:, 0], np.full(n, normal_s), tangent[:, 1]], 1)
+        # eye Gaussians are small blobs on the eyeball (normal_s 0: half their tangent size), others flat
+        thickness = np.full(n, normal_s) if normal_s else 0.5 * tangent.min(axis=1)
+        sigma = np.stack([tangent[:, 0], thickness, tangent[:, 1]], 1)
         psi, tilt = rng.uniform(0, np.pi, n), np.zeros(n)
         rgb = _flat_colour(name, points, app, mesh, rng)
+    if name in ("left_eye", "right_eye"):
+        lashes = _eyelashes(name, points, mesh)
+        sigma[lashes] = np.stack(
+            [0.0022 * rng.lognormal(0, 0.2, lashes.sum()), np.full(lashes.sum(), 0.00025), np.full(lashes.sum(), 0.00025)], 1
+        )
+        flow = np.einsum("nji,nj->ni", rot[lashes], np.tile([0.0, 1.0, 0.6], (lashes.sum(), 1)))
+        psi[lashes] = np.arctan2(-flow[:, 2], flow[:, 0])
+        tilt[lashes] = 0.5
+        offset[lashes] = 0.0008 * rng.random(lashes.sum())
+        rgb[lashes] = np.array(app.hair) * 0.5 + rng.normal(0, 0.02, (lashes.sum(), 3))
     mu[:, 1] += offset / k
     rgb = rgb * _baked_light(rot[:, :, 1])[:, None]
     quat = Rotation.from_euler("zy", np.stack([tilt, psi], 1)).as_quat(scalar_first=True)
@@ -262,12 +274,21 @@ def _sample_part(name, face, n, tri, frames, area, app, mesh, rng) -> dict[str, 
     return columns
 
 
+def _eyelashes(name: str, points: np.ndarray, mesh: hm.HeadMesh) -> np.ndarray:
+    """The upper rim of the visible eyeball, where the lashes are."""
+    centre = mesh.vertices[mesh.vertex_part == name][0] - np.array([0, 0, hm.EYE_RADIUS])
+    d = points - centre
+    alpha = np.arccos(np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1, 1))
+    return (alpha > np.deg2rad(52)) & (d[:, 1] > 0.35 * hm.EYE_RADIUS)
+
+
 LIGHT = np.array([0.35, 0.55, 0.75]) / np.linalg.norm([0.35, 0.55, 0.75])
 
 
 def _baked_light(normals: np.ndarray) -> np.ndarray:
-    """Captured avatars carry the studio's shading in their colours: a soft key light from above-left."""
-    return 0.58 + 0.5 * np.clip(normals @ LIGHT, 0.0, 1.0)
+    """Captured avatars carry the studio's shading in their colours: multi-view capture domes light
+    evenly, so a soft key light from above-left over a strong ambient term."""
+    return 0.72 + 0.32 * np.clip(normals @ LIGHT, 0.0, 1.0)
 
 
 def _flat_colour(name, points, app, mesh, rng) -> np.ndarray:
@@ -276,9 +297,9 @@ def _flat_colour(name, points, app, mesh, rng) -> np.ndarray:
         centre = mesh.vertices[mesh.vertex_part == name][0] - np.array([0, 0, hm.EYE_RADIUS])
         d = points - centre
         alpha = np.arccos(np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1, 1))
-        rgb = np.tile([0.92, 0.9, 0.87], (n, 1))
-        rgb[alpha < 0.5] = np.array(app.iris)
-        rgb[alpha < 0.2] = 0.03
+        rgb = np.tile([0.62, 0.6, 0.58], (n, 1))  # sclera, as captured: in the shadow of the lids
+        rgb[alpha < 0.7] = np.array(app.iris)
+        rgb[alpha < 0.25] = 0.03
         return rgb + rng.normal(0, 0.015, (n, 3))
     base = {"skin": app.skin, "lips": app.lips, "clothing": app.cloth}[name]
     rgb = np.array(base)[None] * rng.lognormal(0, 0.04, (n, 1)) + rng.normal(0, 0.015, (n, 3))
