@@ -25,3 +25,63 @@
   type: faceparts_pipeline.datasets.AnimationDataset
   filepath: data/08_reporting/{avatar}/animation.gif
   fps: 8
+
+# --- segment -------------------------------------------------------------------------------
+"{avatar}.global_gaussians":
+  type: pandas.ParquetDataset
+  filepath: data/02_intermediate/{avatar}/global_gaussians.parquet
+
+"{avatar}.features":
+  type: pandas.ParquetDataset
+  filepath: data/04_feature/{avatar}/features.parquet
+
+"{avatar}.disentangler":
+  type: faceparts_pipeline.datasets.TorchModelDataset
+  filepath: data/06_models/{avatar}/disentangler.pt
+  versioned: true
+
+"{avatar}.training_history":
+  type: pandas.ParquetDataset
+  filepath: data/06_models/{avatar}/training_history.parquet
+  versioned: true
+
+"{avatar}.channels":
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/{avatar}/channels.parquet
+  versioned: true
+
+"{avatar}.clusters":
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/{avatar}/clusters.parquet
+  versioned: true
+
+"{avatar}.segments":
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/{avatar}/segments.parquet
+  versioned: true
+
+"{avatar}.segment_gaussians":
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/{avatar}/segment_gaussians.parquet
+  versioned: true
+
+"{avatar}.segment_plys":
+  type: partitions.PartitionedDataset
+  path: data/07_model_output/{avatar}/segments
+  dataset: faceparts_pipeline.datasets.AvatarPLYDataset
+  filename_suffix: .ply
+
+"{avatar}.segmentation_scores":
+  type: json.JSONDataset
+  filepath: data/08_reporting/{avatar}/segmentation_scores.json
+
+"{avatar}.segment_sheet":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  artifact_path: "{avatar}"
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/{avatar}/segments.png
+
+"{avatar}.segment_metrics":
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: "{avatar}"

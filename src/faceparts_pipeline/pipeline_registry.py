@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from kedro.pipeline import Pipeline
 
-from faceparts_pipeline.pipelines import synthesize
-from faceparts_pipeline.project_config import demo_avatar_ids, load_parameters
+from faceparts_pipeline.pipelines import segment, synthesize
+from faceparts_pipeline.project_config import configured_avatar_ids, demo_avatar_ids, load_parameters, project_path
 
 
 def register_pipelines() -> dict[str, Pipeline]:
     """Register the project's pipelines; the default runs the demo end to end."""
     params = load_parameters()
-    synth = synthesize.create_pipeline(demo_avatar_ids(params))
-    return {"__default__": synth, "synthesize": synth}
+    demo = demo_avatar_ids(params)
+    avatars = configured_avatar_ids(params)
+    raw = Path(project_path()) / "data" / "01_raw" / "avatars"
+    # demo avatars get their ground truth from synthesize; other avatars are scored if they ship one
+    scored = {a for a in avatars if a in demo or (raw / a / "ground_truth.parquet").exists()}
+    synth = synthesize.create_pipeline(demo)
+    seg = segment.create_pipeline(avatars, scored)
+    return {"__default__": synth + seg, "synthesize": synth, "segment": seg}

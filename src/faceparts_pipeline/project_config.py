@@ -13,10 +13,15 @@ from typing import Any
 from kedro.config import OmegaConfigLoader
 
 
-def load_parameters(project_path: Path | None = None) -> dict[str, Any]:
-    """The merged ``parameters*`` config of the project at ``project_path`` (default: cwd)."""
-    project_path = Path(project_path or os.environ.get("KEDRO_PROJECT_PATH") or Path.cwd())
-    loader = OmegaConfigLoader(conf_source=str(project_path / "conf"), base_env="base", default_run_env="local")
+def project_path() -> Path:
+    """The Kedro project being run: ``KEDRO_PROJECT_PATH`` or the working directory."""
+    return Path(os.environ.get("KEDRO_PROJECT_PATH") or Path.cwd())
+
+
+def load_parameters(path: Path | None = None) -> dict[str, Any]:
+    """The merged ``parameters*`` config of the project at ``path`` (default: :func:`project_path`)."""
+    path = Path(path or project_path())
+    loader = OmegaConfigLoader(conf_source=str(path / "conf"), base_env="base", default_run_env="local")
     return dict(loader["parameters"])
 
 

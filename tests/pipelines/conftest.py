@@ -22,6 +22,18 @@ TINY = {
         "animation": {"image_size": 40, "view": [25.0, 5.0], "fps": 8},
     },
 }
+TINY_SEGMENT = {  # merged over conf/base/parameters_segment.yml
+    "model": {"k": 3, "hash_grid": {"num_levels": 8, "log2_table_size": 14, "min_res": 8, "max_res": 256}},
+    "training": {"epochs": 4, "batch_size": 1024},
+    "dbscan": {"eps": "auto", "min_samples": 5},
+}
+
+
+def _merge(base: dict, override: dict) -> dict:
+    out = dict(base)
+    for key, value in override.items():
+        out[key] = _merge(base.get(key, {}), value) if isinstance(value, dict) else value
+    return out
 
 
 @pytest.fixture
@@ -34,7 +46,8 @@ def project(tmp_path, monkeypatch) -> Path:
     shutil.copytree(PROJECT_ROOT / "conf" / "base", root / "conf" / "base")
     (root / "conf" / "local").mkdir()
     shutil.copy(PROJECT_ROOT / "conf" / "logging.yml", root / "conf")
-    for name, values in TINY.items():
+    segment = yaml.safe_load((PROJECT_ROOT / "conf" / "base" / "parameters_segment.yml").read_text())["segment"]
+    for name, values in {**TINY, "segment": _merge(segment, TINY_SEGMENT)}.items():
         (root / "conf" / "local" / f"parameters_{name}.yml").write_text(yaml.safe_dump({name: values}))
     monkeypatch.chdir(root)
     monkeypatch.setenv("KEDRO_DISABLE_TELEMETRY", "true")

@@ -3,5 +3,6 @@
 from faceparts_pipeline.datasets.avatar_ply_dataset import AvatarPLYDataset
 from faceparts_pipeline.datasets.picture_datasets import AnimationDataset, ImageDataset
 from faceparts_pipeline.datasets.rig_dataset import RigDataset
+from faceparts_pipeline.datasets.torch_model_dataset import TorchModelDataset
 
-__all__ = ["AnimationDataset", "AvatarPLYDataset", "ImageDataset", "RigDataset"]
+__all__ = ["AnimationDataset", "AvatarPLYDataset", "ImageDataset", "RigDataset", "TorchModelDataset"]

@@ -20,40 +20,27 @@ from faceparts_pipeline.demo.regions import face_regions
 from faceparts_pipeline.globalize import face_frames
 from faceparts_pipeline.rig import Rig
 
-SKIN_TONES = [
-    (0.93, 0.76, 0.64),
-    (0.85, 0.64, 0.50),
-    (0.72, 0.52, 0.39),
-    (0.55, 0.38, 0.27),
-    (0.96, 0.80, 0.70),
-    (0.78, 0.58, 0.45),
-]
-HAIR_COLOURS = [
-    (0.10, 0.07, 0.05),
-    (0.33, 0.20, 0.11),
-    (0.78, 0.62, 0.35),
-    (0.55, 0.22, 0.09),
-    (0.55, 0.55, 0.55),
-    (0.20, 0.13, 0.08),
-]
-IRIS_COLOURS = [(0.35, 0.22, 0.10), (0.25, 0.45, 0.70), (0.30, 0.50, 0.30), (0.45, 0.35, 0.20)]
-CLOTH_COLOURS = [
-    (0.15, 0.25, 0.55),
-    (0.60, 0.12, 0.15),
-    (0.20, 0.45, 0.30),
-    (0.25, 0.25, 0.28),
-    (0.85, 0.85, 0.82),
-    (0.55, 0.40, 0.65),
+# One look per demo avatar. Hair contrasts with skin and clothing with both: the method groups
+# Gaussians by appearance, so a blond on fair skin would blur hair into skin (as the paper notes
+# for similar textures); the demo shows the method where it is meant to work.
+LOOKS = [
+    # skin, hair, iris, clothing
+    ((0.93, 0.76, 0.64), (0.25, 0.15, 0.08), (0.30, 0.18, 0.08), (0.12, 0.22, 0.60)),
+    ((0.85, 0.64, 0.50), (0.08, 0.06, 0.05), (0.20, 0.35, 0.55), (0.15, 0.50, 0.22)),
+    ((0.72, 0.52, 0.39), (0.10, 0.07, 0.05), (0.25, 0.15, 0.07), (0.45, 0.20, 0.60)),
+    ((0.58, 0.40, 0.29), (0.86, 0.86, 0.84), (0.22, 0.13, 0.06), (0.10, 0.48, 0.55)),
+    ((0.96, 0.80, 0.70), (0.55, 0.22, 0.09), (0.25, 0.42, 0.30), (0.28, 0.28, 0.72)),
+    ((0.78, 0.58, 0.45), (0.20, 0.12, 0.07), (0.28, 0.17, 0.08), (0.10, 0.40, 0.25)),
 ]
 PART_SHARE = {
-    "skin": 0.34,
-    "hair": 0.26,
-    "clothing": 0.12,
-    "eyebrows": 0.035,
+    "skin": 0.26,
+    "hair": 0.30,
+    "clothing": 0.16,
+    "eyebrows": 0.03,
     "eyes": 0.035,
-    "lips": 0.025,
+    "lips": 0.02,
     "beard": 0.13,
-    "mustache": 0.035,
+    "mustache": 0.03,
 }
 GROUND_TRUTH_PARTS = [
     "skin",
@@ -89,17 +76,19 @@ def facial_hair(index: int) -> tuple[bool, bool]:
 
 
 def sample_appearance(rng: np.random.Generator, index: int) -> Appearance:
-    skin = np.array(SKIN_TONES[index % len(SKIN_TONES)])
+    skin, hair, iris, cloth = (np.array(c) for c in LOOKS[index % len(LOOKS)])
+    if index >= len(LOOKS):  # later avatars vary the looks a little
+        skin, hair, cloth = (np.clip(c * rng.uniform(0.9, 1.1, 3), 0, 1) for c in (skin, hair, cloth))
     beard, mustache = facial_hair(index)
     return Appearance(
         skin=tuple(skin),
-        hair=HAIR_COLOURS[(index * 5 + 1) % len(HAIR_COLOURS)],
-        iris=IRIS_COLOURS[index % len(IRIS_COLOURS)],
-        cloth=CLOTH_COLOURS[index % len(CLOTH_COLOURS)],
+        hair=tuple(hair),
+        iris=tuple(iris),
+        cloth=tuple(cloth),
         lips=tuple(np.clip(skin * np.array([0.95, 0.62, 0.62]) + np.array([0.05, 0.0, 0.02]), 0, 1)),
         has_beard=beard,
         has_mustache=mustache,
-        hair_thickness=float(rng.uniform(0.006, 0.014)),
+        hair_thickness=float(rng.uniform(0.003, 0.007)),
     )
 
 
@@ -193,7 +182,7 @@ def synthesize_avatar(avatar_id: str, index: int, num_gaussians: int, num_timest
 # Shape statistics per part: (long sigma, thin sigma, normal standoff max, opacity range, SH-rest sigma)
 _HAIRLIKE = {
     "hair": (0.0065, 0.00045, None, (0.35, 0.8), 0.12),
-    "beard": (0.0032, 0.0003, 0.0045, (0.4, 0.85), 0.10),
+    "beard": (0.0032, 0.0003, 0.003, (0.4, 0.85), 0.10),
     "mustache": (0.0028, 0.0003, 0.004, (0.4, 0.85), 0.10),
     "left_eyebrow": (0.0026, 0.0003, 0.0015, (0.5, 0.9), 0.08),
     "right_eyebrow": (0.0026, 0.0003, 0.0015, (0.5, 0.9), 0.08),
@@ -297,7 +286,7 @@ def _flat_colour(name, points, app, mesh, rng) -> np.ndarray:
         centre = mesh.vertices[mesh.vertex_part == name][0] - np.array([0, 0, hm.EYE_RADIUS])
         d = points - centre
         alpha = np.arccos(np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1, 1))
-        rgb = np.tile([0.62, 0.6, 0.58], (n, 1))  # sclera, as captured: in the shadow of the lids
+        rgb = np.tile([0.5, 0.48, 0.46], (n, 1))  # sclera, as captured: in the shadow of the lids
         rgb[alpha < 0.7] = np.array(app.iris)
         rgb[alpha < 0.25] = 0.03
         return rgb + rng.normal(0, 0.015, (n, 3))

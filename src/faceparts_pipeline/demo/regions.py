@@ -49,7 +49,7 @@ def face_regions(mesh: hm.HeadMesh) -> dict[str, np.ndarray]:
     for side, name in ((1.0, "left_cheek"), (-1.0, "right_cheek")):
         put(name, facing & (side * x > 0.022) & (y < hm.EYE_LEVEL - 0.012) & (y > hm.MOUTH - 0.004))
     # the beard's upper edge rises from the mouth corners towards the sideburns
-    edge = np.minimum(hm.MOUTH + 0.002 + 0.75 * np.clip(np.abs(x) - 0.031, 0, None), hm.EYE_LEVEL - 0.034)
+    edge = np.minimum(hm.MOUTH - 0.006 + 0.75 * np.clip(np.abs(x) - 0.031, 0, None), hm.EYE_LEVEL - 0.034)
     lower = y < edge
     put("beard_zone", head & (front > -0.15) & lower & (y > -0.125))
     put("mustache_zone", facing & (np.abs(x) < 0.027) & (y > hm.MOUTH + 0.0095) & (y < hm.NOSE_TIP - 0.006))

@@ -1,0 +1,35 @@
+"""Project hooks: flat MLflow parameters for segment runs.
+
+kedro-mlflow logs every parameter under its dotted path (``segment.model.k``); sweeps and the
+MLflow UI's compare view want the short names the paper uses (``k``, ``eps``, ``min_samples``,
+``tau_start`` ...), so they are logged once more, flat.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mlflow
+from kedro.framework.hooks import hook_impl
+
+
+def flat_segment_params(segment: dict[str, Any]) -> dict[str, Any]:
+    """The segment parameters under their short names."""
+    flat: dict[str, Any] = {"timestep": segment.get("timestep")}
+    model = dict(segment.get("model", {}))
+    flat.update({f"hash_{k}": v for k, v in model.pop("hash_grid", {}).items()})
+    flat.update({("model_seed" if k == "seed" else k): v for k, v in model.items()})
+    flat.update({("training_seed" if k == "seed" else k): v for k, v in segment.get("training", {}).items()})
+    flat.update(segment.get("dbscan", {}))
+    return flat
+
+
+class FlatMlflowParamsHook:
+    """Log the segment parameters flat into the run kedro-mlflow opened."""
+
+    @hook_impl
+    def before_pipeline_run(self, run_params: dict[str, Any], pipeline: Any, catalog: Any) -> None:
+        if "params:segment" not in pipeline.inputs() or mlflow.active_run() is None:
+            return
+        params = catalog.load("params:segment")
+        mlflow.log_params({k: str(v) for k, v in flat_segment_params(params).items()})

@@ -1,0 +1,186 @@
+"""Thin nodes over :mod:`faceparts_pipeline.segment`."""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from PIL import Image as PILImage
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params
+from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
+from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.segment.catalog import build_catalog
+from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
+from faceparts_pipeline.segment.cluster import NOISE, cluster_channels
+from faceparts_pipeline.segment.features import FEATURE_NAMES, gaussian_features, normalized_positions
+from faceparts_pipeline.segment.model import DisentanglerConfig
+from faceparts_pipeline.segment.scores import segmentation_scores
+from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
+
+log = logging.getLogger(__name__)
+INPUT_COLUMNS = ["u", "v", "w"]
+
+
+def globalize_avatar(gaussians: pd.DataFrame, rig: Rig, params: dict[str, Any]) -> pd.DataFrame:
+    """Gaussians in world space at ``params['timestep']`` (null: the rig's neutral timestep)."""
+    timestep = params.get("timestep")
+    timestep = rig.neutral_timestep if timestep is None else int(timestep)
+    if not 0 <= timestep < rig.num_timesteps:
+        raise ValueError(f"segment parameter 'timestep': expected 0..{rig.num_timesteps - 1} or null, found {timestep}")
+    return globalize(gaussians, rig, timestep)
+
+
+def build_features(global_gaussians: pd.DataFrame) -> pd.DataFrame:
+    """Normalised centres (u, v, w) and the 56 targets, one row per Gaussian."""
+    xyz = normalized_positions(global_gaussians)
+    targets = gaussian_features(global_gaussians)
+    table = pd.DataFrame(np.concatenate([xyz, targets], axis=1), columns=INPUT_COLUMNS + FEATURE_NAMES)
+    table.attrs = {gt.ATTR_AVATAR: global_gaussians.attrs.get(gt.ATTR_AVATAR, "")}
+    return table
+
+
+def _split(features: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    return features[INPUT_COLUMNS].to_numpy(np.float32), features[FEATURE_NAMES].to_numpy(np.float32)
+
+
+def train_model(features: pd.DataFrame, params: dict[str, Any]) -> tuple[dict[str, Any], pd.DataFrame]:
+    """Train the disentangler; returns its checkpoint and the per-epoch loss curve."""
+    avatar = features.attrs.get(gt.ATTR_AVATAR, "")
+    model_config = DisentanglerConfig.from_dict(params["model"])
+    training = TrainingConfig(**params["training"])
+    xyz, targets = _split(features)
+    result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} disentangler")
+    log.info(
+        "%s: trained k=%d for %d epochs, final loss %.5f, channel usage %s",
+        avatar,
+        model_config.k,
+        training.epochs,
+        result.loss_history[-1],
+        np.round(result.channel_usage, 3).tolist(),
+    )
+    history = pd.DataFrame({"epoch": np.arange(len(result.loss_history)), "loss": result.loss_history, "mse": result.mse_history})
+    return to_checkpoint(result, training, avatar), history
+
+
+def label_gaussians(checkpoint: dict[str, Any], features: pd.DataFrame) -> pd.DataFrame:
+    """Each Gaussian's bottleneck channel (argmax of the logits, no noise)."""
+    xyz, _ = _split(features)
+    return pd.DataFrame({"channel": relabel(checkpoint, xyz)})
+
+
+def cluster_segments(global_gaussians: pd.DataFrame, channels: pd.DataFrame, params: dict[str, Any]) -> pd.DataFrame:
+    """DBSCAN on global xyz inside each channel; cluster -1 is noise."""
+    dbscan = params["dbscan"]
+    result = cluster_channels(
+        global_gaussians[gt.POSITION].to_numpy(np.float64),
+        channels["channel"].to_numpy(),
+        dbscan["eps"],
+        int(dbscan["min_samples"]),
+        float(dbscan.get("eps_scale", 1.0)),
+    )
+    out = pd.DataFrame({"channel": channels["channel"].to_numpy(), "cluster": result.cluster})
+    out["eps"] = out["channel"].map(result.eps).astype("float64")
+    return out
+
+
+def catalog_segments(
+    gaussians: pd.DataFrame, global_gaussians: pd.DataFrame, clusters: pd.DataFrame, rig: Rig, params: dict[str, Any]
+) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, pd.DataFrame]]:
+    """Segment table, the segments' local Gaussians, and one global 3DGS PLY table per segment."""
+    semantic = params["semantic"]
+    segments, members = build_catalog(
+        gaussians,
+        global_gaussians,
+        clusters["channel"].to_numpy(),
+        clusters["cluster"].to_numpy(),
+        rig,
+        semantic["regions"],
+        semantic["strand_parts"],
+        float(semantic["min_elongation"]),
+    )
+    keep = clusters["cluster"].to_numpy() != NOISE
+    world = global_gaussians[keep].drop(columns=[gt.BINDING], errors="ignore").reset_index(drop=True)
+    world.attrs = {**global_gaussians.attrs, gt.ATTR_FRAME: "global"}
+    plys = {}
+    for row in segments.itertuples():
+        part = world[(members["segment_id"] == row.segment_id).to_numpy()].reset_index(drop=True)
+        part.attrs = dict(world.attrs)
+        plys[f"{row.segment_id}_{row.name}"] = part
+    avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
+    log.info("%s: %d segments: %s", avatar, len(segments), dict(segments.groupby("name")["count"].sum()))
+    return segments, members, plys
+
+
+def score_segmentation(clusters: pd.DataFrame, ground_truth: pd.DataFrame) -> dict[str, Any]:
+    """ARI of channels and segments against the true parts, best-match IoU per part."""
+    if len(clusters) != len(ground_truth):
+        raise ValueError(f"ground truth has {len(ground_truth)} rows for {len(clusters)} Gaussians")
+    scores = segmentation_scores(
+        clusters["channel"].to_numpy(), clusters["cluster"].to_numpy(), ground_truth["part"].astype(str).to_numpy()
+    )
+    log.info(
+        "ari_channels %.3f ari_segments %.3f best_iou %s",
+        scores["ari_channels"],
+        scores["ari_segments"],
+        {k: round(v, 3) for k, v in scores["best_iou"].items()},
+    )
+    return scores
+
+
+def segment_metrics(
+    history: pd.DataFrame, clusters: pd.DataFrame, segments: pd.DataFrame, scores: dict[str, Any] | None = None
+) -> dict:
+    """What MLflow tracks per avatar: the loss curve, channel usage, segment count, noise, scores."""
+    metrics: dict[str, Any] = {
+        "loss": [{"value": float(v), "step": int(s)} for s, v in zip(history["epoch"], history["loss"], strict=True)],
+        "num_segments": {"value": float(len(segments)), "step": 0},
+        "noise_fraction": {"value": float((clusters["cluster"] == NOISE).mean()), "step": 0},
+    }
+    usage = clusters["channel"].value_counts(normalize=True)
+    for channel, share in usage.items():
+        metrics[f"channel_usage_{int(channel)}"] = {"value": float(share), "step": 0}
+    for channel, eps in clusters.groupby("channel")["eps"].first().dropna().items():
+        metrics[f"eps_channel_{int(channel)}"] = {"value": float(eps), "step": 0}
+    if scores:
+        metrics["ari_channels"] = {"value": scores["ari_channels"], "step": 0}
+        metrics["ari_segments"] = {"value": scores["ari_segments"], "step": 0}
+        for part, iou in scores["best_iou"].items():
+            metrics[f"best_iou_{part}"] = {"value": float(iou), "step": 0}
+    return metrics
+
+
+def draw_segments(
+    gaussians: pd.DataFrame, rig: Rig, clusters: pd.DataFrame, segments: pd.DataFrame, params: dict[str, Any]
+) -> PILImage.Image:
+    """Contact sheet: the avatar, its Gaussians by bottleneck channel, and by segment (noise grey)."""
+    avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
+    cameras = cameras_from_params(params)
+    channel = clusters["channel"].to_numpy()
+    palette = categorical_colours(max(int(channel.max()) + 1, 1) + len(segments))
+    channel_rgb = np.array(palette, dtype=np.float32)[channel]
+    keys = np.array([f"c{c}_s{k}" for c, k in zip(channel, clusters["cluster"], strict=True)])
+    segment_rgb = np.full((len(keys), 3), 0.75, dtype=np.float32)
+    seg_palette = categorical_colours(len(segments))
+    legend = {}
+    for i, row in enumerate(segments.itertuples()):
+        segment_rgb[keys == row.segment_id] = seg_palette[i]
+        if i < 20:
+            legend[f"{row.segment_id} {row.name}"] = seg_palette[i]
+    t = rig.neutral_timestep
+    rows = [
+        render_grid(lambda _: avatar_splats(gaussians, rig, t), [t], list(cameras.values()), desc=f"{avatar} look")[0],
+        render_grid(
+            lambda _: avatar_splats(gaussians, rig, t, channel_rgb), [t], list(cameras.values()), desc=f"{avatar} channels"
+        )[0],
+        render_grid(
+            lambda _: avatar_splats(gaussians, rig, t, segment_rgb), [t], list(cameras.values()), desc=f"{avatar} segments"
+        )[0],
+    ]
+    return contact_sheet(
+        rows, ["avatar", "channels", "segments"], list(cameras), f"{avatar}: bottleneck channels and segments", legend
+    )

@@ -1,0 +1,45 @@
+"""One namespaced segment pipeline per avatar."""
+
+from __future__ import annotations
+
+from kedro.pipeline import Pipeline, node, pipeline
+
+from faceparts_pipeline.pipelines.segment import nodes
+
+
+def _template(with_scores: bool) -> Pipeline:
+    steps = [
+        node(nodes.globalize_avatar, ["point_cloud", "rig", "params:segment"], "global_gaussians", name="globalize"),
+        node(nodes.build_features, "global_gaussians", "features", name="build_features"),
+        node(nodes.train_model, ["features", "params:segment"], ["disentangler", "training_history"], name="train_disentangler"),
+        node(nodes.label_gaussians, ["disentangler", "features"], "channels", name="label"),
+        node(nodes.cluster_segments, ["global_gaussians", "channels", "params:segment"], "clusters", name="dbscan"),
+        node(
+            nodes.catalog_segments,
+            ["point_cloud", "global_gaussians", "clusters", "rig", "params:segment"],
+            ["segments", "segment_gaussians", "segment_plys"],
+            name="catalog_segments",
+        ),
+        node(
+            nodes.draw_segments,
+            ["point_cloud", "rig", "clusters", "segments", "params:render"],
+            "segment_sheet",
+            name="draw_segments",
+        ),
+    ]
+    metric_inputs = ["training_history", "clusters", "segments"]
+    if with_scores:
+        steps.append(node(nodes.score_segmentation, ["clusters", "ground_truth"], "segmentation_scores", name="score"))
+        metric_inputs.append("segmentation_scores")
+    steps.append(node(nodes.segment_metrics, metric_inputs, "segment_metrics", name="metrics"))
+    return Pipeline(steps)
+
+
+def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pipeline:
+    """Segment every avatar in its own namespace; ``scored`` avatars have a ground-truth table."""
+    scored = scored or set()
+    pipes = [
+        pipeline(_template(avatar in scored), namespace=avatar, parameters={"params:segment", "params:render"})
+        for avatar in avatar_ids
+    ]
+    return sum(pipes, Pipeline([]))

@@ -1,0 +1,1 @@
+"""FaceParts segmentation: features, the hash-grid disentangler, labels, DBSCAN refinement, catalog."""

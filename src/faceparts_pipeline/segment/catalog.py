@@ -1,0 +1,123 @@
+"""The segment catalog: one row per segment (what, where, how big, which rig regions, a name),
+and the segments' Gaussians in triangle-local form, ready to transplant.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.segment.cluster import NOISE
+
+SEGMENT_COLUMNS = [
+    "segment_id",
+    "avatar",
+    "channel",
+    "cluster",
+    "name",
+    "count",
+    "centroid_x",
+    "centroid_y",
+    "centroid_z",
+    "min_x",
+    "min_y",
+    "min_z",
+    "max_x",
+    "max_y",
+    "max_z",
+    "top_region",
+    "top_region_fraction",
+    "regions",
+    "elongation",
+]
+
+
+def segment_key(channel: int, cluster: int) -> str:
+    """Stable id of a segment inside one avatar: ``c<channel>_s<cluster>``."""
+    return f"c{int(channel)}_s{int(cluster)}"
+
+
+def elongation(table: pd.DataFrame) -> np.ndarray:
+    """Largest over second-largest axis of each Gaussian (strands are >> 1, flat splats ~1)."""
+    s = np.sort(np.exp(table[gt.SCALE].to_numpy(dtype=np.float64)), axis=1)
+    return s[:, 2] / np.maximum(s[:, 1], 1e-12)
+
+
+def semantic_name(
+    region_fractions: dict[str, float], strand_like: bool, region_names: dict[str, str], strand_parts: set[str]
+) -> str:
+    """Name a segment after the rig region most of it lies on; strand parts must look like strands."""
+    for region, _ in sorted(region_fractions.items(), key=lambda kv: -kv[1]):
+        name = region_names.get(region)
+        if name is None:
+            continue
+        if name in strand_parts and not strand_like:
+            return "skin"
+        return name
+    return "skin" if region_fractions else "segment"
+
+
+def build_catalog(
+    local: pd.DataFrame,
+    global_: pd.DataFrame,
+    channels: np.ndarray,
+    clusters: np.ndarray,
+    rig: Rig | None,
+    region_names: dict[str, str],
+    strand_parts: list[str],
+    min_elongation: float,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Segments table and the segments' (local) Gaussians with ``segment_id``; noise is dropped."""
+    avatar = local.attrs.get(gt.ATTR_AVATAR, "")
+    keep = clusters != NOISE
+    face_regions = rig.face_region_labels() if rig is not None and gt.BINDING in local.columns else None
+    xyz = global_[gt.POSITION].to_numpy()
+    stretch = elongation(global_)
+    rows = []
+    keys = np.array([segment_key(c, k) if k != NOISE else "" for c, k in zip(channels, clusters, strict=True)], dtype=object)
+    for key in sorted(set(keys[keep]), key=lambda k: (int(k[1:].split("_")[0]), int(k.split("_s")[1]))):
+        members = np.flatnonzero(keys == key)
+        channel, cluster = int(channels[members[0]]), int(clusters[members[0]])
+        fractions: dict[str, float] = {}
+        if face_regions is not None:
+            labels, counts = np.unique(face_regions[local[gt.BINDING].to_numpy()[members]], return_counts=True)
+            fractions = {str(lab) or "unassigned": float(c) / len(members) for lab, c in zip(labels, counts, strict=True)}
+        top = max(fractions, key=fractions.get) if fractions else ""
+        median_stretch = float(np.median(stretch[members]))
+        p = xyz[members]
+        rows.append(
+            {
+                "segment_id": key,
+                "avatar": avatar,
+                "channel": channel,
+                "cluster": cluster,
+                "name": semantic_name(fractions, median_stretch >= min_elongation, region_names, set(strand_parts)),
+                "count": len(members),
+                **dict(zip(["centroid_x", "centroid_y", "centroid_z"], p.mean(axis=0).tolist(), strict=True)),
+                **dict(zip(["min_x", "min_y", "min_z"], p.min(axis=0).tolist(), strict=True)),
+                **dict(zip(["max_x", "max_y", "max_z"], p.max(axis=0).tolist(), strict=True)),
+                "top_region": top,
+                "top_region_fraction": fractions.get(top, 0.0),
+                "regions": json.dumps(dict(sorted(fractions.items(), key=lambda kv: -kv[1]))),
+                "elongation": median_stretch,
+            }
+        )
+    segments = pd.DataFrame(rows, columns=SEGMENT_COLUMNS)
+    segments = segments.astype({"channel": "int32", "cluster": "int32", "count": "int64"})
+    gaussians = local[keep].copy()
+    gaussians.insert(0, "segment_id", keys[keep].astype(str))
+    gaussians.attrs = dict(local.attrs)
+    return segments, gaussians.reset_index(drop=True)
+
+
+def segment_table(gaussians: pd.DataFrame, segment_id: str) -> pd.DataFrame:
+    """One segment's Gaussians as an ordinary Gaussian table (the ``segment_id`` column dropped)."""
+    if segment_id not in set(gaussians["segment_id"]):
+        raise KeyError(f"segment '{segment_id}' not found; known: {sorted(set(gaussians['segment_id']))}")
+    table = gaussians[gaussians["segment_id"] == segment_id].drop(columns="segment_id").reset_index(drop=True)
+    table.attrs = dict(gaussians.attrs)
+    return table
