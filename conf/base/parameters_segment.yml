@@ -14,9 +14,10 @@ segment:
       max_res: 2048
     seed: 0
   training:
-    epochs: 30
-    batch_size: 4096
-    lr: 0.005
+    epochs: 40
+    batch_size: 8192
+    lr: 0.001               # MLPs
+    table_lr: 0.01          # hash tables
     tau_start: 1.0          # Gumbel-Softmax temperature, annealed geometrically ...
     tau_end: 0.1            # ... to this
     hard_from: 0.5          # fraction of epochs after which samples are one-hot (straight-through)

@@ -70,7 +70,7 @@ def test_part_colours_differ(tiny_avatar):
             if a < b:
                 assert np.abs(mean[a] - mean[b]).max() > 0.08, (a, b)
     eyes = rgb[part == "left_eye"]
-    assert eyes.max(axis=1).max() > 0.45 and eyes.max(axis=1).min() < 0.1  # sclera lighter than the pupil
+    assert eyes.max(axis=1).max() > 4 * eyes.max(axis=1).min()  # sclera and iris much lighter than the pupil
 
 
 def test_globalized_gaussians_lie_on_or_near_the_rig_surface(tiny_avatar):

@@ -28,7 +28,7 @@ LOOKS = [
     ((0.93, 0.76, 0.64), (0.25, 0.15, 0.08), (0.30, 0.18, 0.08), (0.12, 0.22, 0.60)),
     ((0.85, 0.64, 0.50), (0.08, 0.06, 0.05), (0.20, 0.35, 0.55), (0.15, 0.50, 0.22)),
     ((0.72, 0.52, 0.39), (0.10, 0.07, 0.05), (0.25, 0.15, 0.07), (0.45, 0.20, 0.60)),
-    ((0.58, 0.40, 0.29), (0.86, 0.86, 0.84), (0.22, 0.13, 0.06), (0.10, 0.48, 0.55)),
+    ((0.58, 0.40, 0.29), (0.07, 0.05, 0.04), (0.22, 0.13, 0.06), (0.10, 0.48, 0.55)),
     ((0.96, 0.80, 0.70), (0.55, 0.22, 0.09), (0.25, 0.42, 0.30), (0.28, 0.28, 0.72)),
     ((0.78, 0.58, 0.45), (0.20, 0.12, 0.07), (0.28, 0.17, 0.08), (0.10, 0.40, 0.25)),
 ]
@@ -123,7 +123,8 @@ def _part_faces(regions: dict[str, np.ndarray], mesh: hm.HeadMesh, app: Appearan
         centre = mesh.vertices[mesh.vertex_part == f"{side}_eye"][0] - np.array([0, 0, hm.EYE_RADIUS])
         d = c - centre
         alpha = np.arccos(np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1, 1))
-        eyes[f"{side}_eye"] = faces[alpha < np.deg2rad(75)]
+        # only the cap that shows between the lids: captured avatars prune Gaussians nobody sees
+        eyes[f"{side}_eye"] = faces[alpha < np.deg2rad(50)]
     skin_faces = np.setdiff1d(np.arange(len(mesh.faces)), get("left_eye", "right_eye", "clothing", "lips"))
     parts = {
         "skin": skin_faces,
@@ -268,7 +269,7 @@ def _eyelashes(name: str, points: np.ndarray, mesh: hm.HeadMesh) -> np.ndarray:
     centre = mesh.vertices[mesh.vertex_part == name][0] - np.array([0, 0, hm.EYE_RADIUS])
     d = points - centre
     alpha = np.arccos(np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1, 1))
-    return (alpha > np.deg2rad(52)) & (d[:, 1] > 0.35 * hm.EYE_RADIUS)
+    return (alpha > np.deg2rad(40)) & (d[:, 1] > 0.3 * hm.EYE_RADIUS)
 
 
 LIGHT = np.array([0.35, 0.55, 0.75]) / np.linalg.norm([0.35, 0.55, 0.75])
@@ -286,9 +287,9 @@ def _flat_colour(name, points, app, mesh, rng) -> np.ndarray:
         centre = mesh.vertices[mesh.vertex_part == name][0] - np.array([0, 0, hm.EYE_RADIUS])
         d = points - centre
         alpha = np.arccos(np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1, 1))
-        rgb = np.tile([0.5, 0.48, 0.46], (n, 1))  # sclera, as captured: in the shadow of the lids
-        rgb[alpha < 0.7] = np.array(app.iris)
-        rgb[alpha < 0.25] = 0.03
+        rgb = np.tile([0.42, 0.4, 0.38], (n, 1))  # sclera, as captured: in the shadow of the lids
+        rgb[alpha < 0.68] = np.array(app.iris)
+        rgb[alpha < 0.24] = 0.03
         return rgb + rng.normal(0, 0.015, (n, 3))
     base = {"skin": app.skin, "lips": app.lips, "clothing": app.cloth}[name]
     rgb = np.array(base)[None] * rng.lognormal(0, 0.04, (n, 1)) + rng.normal(0, 0.015, (n, 3))

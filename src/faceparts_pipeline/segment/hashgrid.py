@@ -43,7 +43,8 @@ class HashGridConfig:
         if self.num_levels == 1:
             return np.array([float(self.min_res)])
         growth = np.exp((np.log(self.max_res) - np.log(self.min_res)) / (self.num_levels - 1))
-        return np.floor(self.min_res * growth ** np.arange(self.num_levels))
+        # computed in float32 exactly as nerfstudio does, so both give the same grid at every level
+        return torch.floor(self.min_res * growth ** torch.arange(self.num_levels)).numpy().astype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,7 @@ def _forward(index, weight, ids, table, out):
 
 @numba.njit(parallel=True, cache=True, fastmath=True)
 def _backward(index, weight, ids, grad_out, grad_table):
+    # grad_out is level-major (L, B, F) here, so each thread streams its level's gradients
     levels = index.shape[0]
     features = grad_table.shape[1]
     for level in numba.prange(levels):  # each level writes only its own rows: no races
@@ -111,22 +113,32 @@ def _backward(index, weight, ids, grad_out, grad_table):
                 row = index[level, q, c]
                 w = weight[level, q, c]
                 for f in range(features):
-                    grad_table[row, f] += w * grad_out[p, level * features + f]
+                    grad_table[row, f] += w * grad_out[level, p, f]
 
 
 class _Encode(torch.autograd.Function):
+    """Forward gathers; backward scatter-adds straight into ``table.grad``.
+
+    Accumulating in place (instead of returning a fresh 67 MB gradient for autograd to copy) is
+    what keeps a step cheap; it has the usual semantics: gradients add up until ``zero_grad``.
+    """
+
     @staticmethod
     def forward(ctx, table: torch.Tensor, lookup: HashLookup, ids: torch.Tensor) -> torch.Tensor:
-        ctx.lookup, ctx.ids, ctx.table_shape = lookup, ids, table.shape
+        ctx.lookup, ctx.ids, ctx.table = lookup, ids, table
         out = torch.empty((ids.shape[0], lookup.index.shape[0] * table.shape[1]), dtype=torch.float32)
         _forward(lookup.index, lookup.weight, ids.numpy(), table.detach().contiguous().numpy(), out.numpy())
         return out
 
     @staticmethod
     def backward(ctx, grad_out: torch.Tensor):
-        grad_table = torch.zeros(ctx.table_shape, dtype=torch.float32)
-        _backward(ctx.lookup.index, ctx.lookup.weight, ctx.ids.numpy(), grad_out.contiguous().numpy(), grad_table.numpy())
-        return grad_table, None, None
+        table = ctx.table
+        if table.grad is None:
+            table.grad = torch.zeros_like(table)
+        levels, features = ctx.lookup.index.shape[0], table.shape[1]
+        level_major = grad_out.reshape(-1, levels, features).permute(1, 0, 2).contiguous()
+        _backward(ctx.lookup.index, ctx.lookup.weight, ctx.ids.numpy(), level_major.numpy(), table.grad.numpy())
+        return None, None, None
 
 
 def _torch_encode(table: torch.Tensor, lookup: HashLookup, ids: torch.Tensor) -> torch.Tensor:
@@ -154,6 +166,8 @@ class HashGridEncoding(torch.nn.Module):
         return self.config.output_dim
 
     def forward(self, lookup: HashLookup, ids: torch.Tensor) -> torch.Tensor:
+        if len(ids) and (int(ids.min()) < 0 or int(ids.max()) >= lookup.num_points):
+            raise IndexError(f"point ids must lie in 0..{lookup.num_points - 1}")  # the kernels do not bounds-check
         if self.table.device.type == "cpu":
             return _Encode.apply(self.table, lookup, ids.to(torch.int64))
         return _torch_encode(self.table, lookup, ids)

@@ -72,10 +72,10 @@ class Disentangler(nn.Module):
     def logits(self, inputs: PointInputs, ids: torch.Tensor) -> torch.Tensor:
         """Bottleneck logits of the points ``ids``."""
         if self.encoding is not None:
-            encoded = self.encoding(inputs.lookup, ids)
+            encoded = self.encoding(inputs.lookup, ids.cpu())
         else:
-            encoded = inputs.xyz[ids]
-        return self.encoder(encoded)
+            encoded = inputs.xyz[ids.cpu()]
+        return self.encoder(encoded.to(self.encoder[0].weight.device))
 
     def bottleneck(self, logits: torch.Tensor, tau: float, hard: bool = False) -> torch.Tensor:
         """Channel weights: Gumbel-Softmax while training (torch's own), or plain softmax.
@@ -103,5 +103,5 @@ class Disentangler(nn.Module):
         out = []
         for start in range(0, len(inputs), batch_size):
             ids = torch.arange(start, min(start + batch_size, len(inputs)))
-            out.append(self.logits(inputs, ids).argmax(dim=1))
+            out.append(self.logits(inputs, ids).argmax(dim=1).cpu())
         return torch.cat(out).numpy().astype(np.int32)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -17,9 +18,10 @@ from faceparts_pipeline.segment.model import Disentangler, DisentanglerConfig, P
 class TrainingConfig:
     """Optimisation settings; tau goes geometrically from ``tau_start`` to ``tau_end``."""
 
-    epochs: int = 30
-    batch_size: int = 4096
-    lr: float = 5e-3
+    epochs: int = 40
+    batch_size: int = 8192
+    lr: float = 1e-3  # MLPs
+    table_lr: float = 1e-2  # hash tables (Instant-NGP trains its tables faster than its MLP)
     tau_start: float = 1.0
     tau_end: float = 0.1
     hard_from: float = 0.5  # fraction of the epochs after which samples are one-hot (straight-through)
@@ -42,15 +44,18 @@ class TrainingResult:
     loss_history: list[float]  # mean total loss per epoch
     mse_history: list[float]
     channel_usage: np.ndarray  # fraction of Gaussians per channel (argmax labels)
+    epoch_seconds: list[float]
 
 
-def _optimizer(model: Disentangler, lr: float) -> torch.optim.Optimizer:
-    params = list(model.parameters())
+def _optimizer(model: Disentangler, config: TrainingConfig) -> torch.optim.Optimizer:
+    table = [p for n, p in model.named_parameters() if n.startswith("encoding.")]
+    mlp = [p for n, p in model.named_parameters() if not n.startswith("encoding.")]
+    groups = [{"params": mlp, "lr": config.lr}] + ([{"params": table, "lr": config.table_lr}] if table else [])
     # eps as Instant-NGP uses for hash tables; fused Adam is ~6x faster on the 16.8M-entry tables
     try:
-        return torch.optim.Adam(params, lr=lr, eps=1e-15, fused=True)
+        return torch.optim.Adam(groups, eps=1e-15, fused=True)
     except (RuntimeError, TypeError):
-        return torch.optim.Adam(params, lr=lr, eps=1e-15)
+        return torch.optim.Adam(groups, eps=1e-15)
 
 
 def train_disentangler(
@@ -68,14 +73,17 @@ def train_disentangler(
         raise ValueError("segment training: epochs and batch_size must be positive")
     torch.manual_seed(config.seed)
     inputs = PointInputs.build(xyz, model_config)
-    model = Disentangler(model_config)
-    target = torch.from_numpy(np.ascontiguousarray(targets, dtype=np.float32))
-    optimizer = _optimizer(model, config.lr)
+    # CUDA when present (the hash grid then runs as plain torch ops); the CPU path needs nothing more
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    model = Disentangler(model_config).to(device)
+    target = torch.from_numpy(np.ascontiguousarray(targets, dtype=np.float32)).to(device)
+    optimizer = _optimizer(model, config)
     generator = torch.Generator().manual_seed(config.seed)
     n = len(inputs)
-    losses, mses = [], []
+    losses, mses, seconds = [], [], []
     bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
     for epoch in bar:
+        started = time.perf_counter()
         tau = config.tau(epoch)
         hard = epoch >= config.hard_from * config.epochs
         order = torch.randperm(n, generator=generator)
@@ -83,22 +91,24 @@ def train_disentangler(
         for start in range(0, n, config.batch_size):
             ids = order[start : start + config.batch_size].sort().values  # sorted ids: cache-friendly gathers
             recon, probs = model(inputs, ids, tau, hard)
-            mse = torch.mean((recon - target[ids]) ** 2)
+            mse = torch.mean((recon - target[ids.to(device)]) ** 2)
             loss = mse
             if config.usage_weight:
                 loss = loss + config.usage_weight * usage_loss(probs)
             if config.sparsity_weight:
                 loss = loss + config.sparsity_weight * sparsity_loss(probs)
-            optimizer.zero_grad(set_to_none=True)
+            optimizer.zero_grad(set_to_none=False)  # keep the table's gradient buffer; zero it in place
             loss.backward()
             optimizer.step()
             total += float(loss.detach()) * len(ids)
             mse_total += float(mse.detach()) * len(ids)
         losses.append(total / n)
         mses.append(mse_total / n)
+        seconds.append(time.perf_counter() - started)
         bar.set_postfix(loss=f"{losses[-1]:.4f}", tau=f"{tau:.2f}")
         if not math.isfinite(losses[-1]):
             raise FloatingPointError(f"{desc}: training diverged at epoch {epoch} (loss {losses[-1]}); lower segment.lr")
     labels = model.label(inputs)
     usage = np.bincount(labels, minlength=model_config.k) / n
-    return TrainingResult(model, losses, mses, usage)
+    model = model.cpu()
+    return TrainingResult(model, losses, mses, usage, seconds)

@@ -10,10 +10,12 @@ from mlflow.tracking import MlflowClient
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, TorchModelDataset
+from faceparts_pipeline.demo.regions import REGION_ORDER
 from faceparts_pipeline.segment.catalog import SEGMENT_COLUMNS
 from faceparts_pipeline.segment.checkpoint import relabel
 
 AVATARS = ("tiny_00", "tiny_01")
+AVATAR_REGIONS = [*REGION_ORDER, "unassigned"]
 
 
 def _latest(folder):
@@ -74,25 +76,3 @@ def test_same_seed_same_labels(project, run_pipeline):
     run_pipeline("segment")
     assert len(list(folder.iterdir())) == 2  # versioned: the earlier result is kept
     np.testing.assert_array_equal(pd.read_parquet(_latest(folder))["channel"].to_numpy(), first)
-
-
-AVATAR_REGIONS = [
-    "skin",
-    "forehead",
-    "left_cheek",
-    "right_cheek",
-    "beard_zone",
-    "mustache_zone",
-    "lips",
-    "nose",
-    "left_brow",
-    "right_brow",
-    "scalp",
-    "left_ear",
-    "right_ear",
-    "neck",
-    "clothing",
-    "left_eye",
-    "right_eye",
-    "unassigned",
-]
