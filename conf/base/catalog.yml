@@ -85,3 +85,46 @@
 "{avatar}.segment_metrics":
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: "{avatar}"
+
+# --- swap: outputs are partitioned by transfer name (<source>__<segments>__<target>) ----------
+swap_point_clouds:  # the edited avatars, GaussianAvatars format: segment them like any avatar
+  type: partitions.PartitionedDataset
+  path: data/07_model_output/swaps
+  dataset: faceparts_pipeline.datasets.AvatarPLYDataset
+  filename_suffix: /point_cloud.ply
+
+swap_rigs:
+  type: partitions.PartitionedDataset
+  path: data/07_model_output/swaps
+  dataset: faceparts_pipeline.datasets.RigDataset
+  filename_suffix: /rig.npz
+
+swap_global_plys:  # standard 3DGS at swap.timestep, for splat viewers
+  type: partitions.PartitionedDataset
+  path: data/07_model_output/swaps
+  dataset: faceparts_pipeline.datasets.AvatarPLYDataset
+  filename_suffix: /global.ply
+
+swap_changes:
+  type: partitions.PartitionedDataset
+  path: data/07_model_output/swaps
+  dataset: pandas.ParquetDataset
+  filename_suffix: /changes.parquet
+
+swap_checks:
+  type: partitions.PartitionedDataset
+  path: data/08_reporting/swaps
+  dataset: json.JSONDataset
+  filename_suffix: /ground_truth_check.json
+
+swap_sheets:
+  type: partitions.PartitionedDataset
+  path: data/08_reporting/swaps
+  dataset: faceparts_pipeline.datasets.ImageDataset
+  filename_suffix: /before_after.png
+
+swap_animations:
+  type: partitions.PartitionedDataset
+  path: data/08_reporting/swaps
+  dataset: faceparts_pipeline.datasets.AnimationDataset
+  filename_suffix: /animation.gif

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from kedro.pipeline import Pipeline
 
-from faceparts_pipeline.pipelines import segment, synthesize
+from faceparts_pipeline.pipelines import segment, swap, synthesize
 from faceparts_pipeline.project_config import configured_avatar_ids, demo_avatar_ids, load_parameters, project_path
 
 
@@ -20,4 +20,5 @@ def register_pipelines() -> dict[str, Pipeline]:
     scored = {a for a in avatars if a in demo or (raw / a / "ground_truth.parquet").exists()}
     synth = synthesize.create_pipeline(demo)
     seg = segment.create_pipeline(avatars, scored)
-    return {"__default__": synth + seg, "synthesize": synth, "segment": seg}
+    transfer = swap.create_pipeline(avatars)
+    return {"__default__": synth + seg + transfer, "synthesize": synth, "segment": seg, "swap": transfer}

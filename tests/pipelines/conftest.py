@@ -6,6 +6,7 @@ import shutil
 from collections.abc import Callable
 from pathlib import Path
 
+import mlflow
 import pytest
 import yaml
 from kedro.framework.session import KedroSession
@@ -59,6 +60,8 @@ def run_pipeline(project) -> Callable[..., dict]:
     """Run a registered pipeline of the project copy through a real KedroSession."""
 
     def run(name: str, **runtime_params) -> dict:
+        while mlflow.active_run() is not None:  # a failed run of an earlier test may still be open
+            mlflow.end_run()
         bootstrap_project(project)
         with KedroSession.create(project_path=project, runtime_params=runtime_params or None) as session:
             return session.run(pipeline_names=[name])

@@ -1,0 +1,173 @@
+"""Thin nodes over :mod:`faceparts_pipeline.swap`.
+
+The transfers are chosen at run time (``--params "swap.source=...,swap.segments=[beard],..."``)
+among the configured avatars, whose point clouds, rigs and segment catalogs the nodes receive;
+the outputs are partitioned by transfer name.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import pandas as pd
+from PIL import Image as PILImage
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params
+from faceparts_pipeline.render.camera import orbit_camera
+from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
+from faceparts_pipeline.segment.catalog import segment_table
+from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, transplant_rig
+
+log = logging.getLogger(__name__)
+AVATAR_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
+
+
+def avatar_inputs(avatar_ids: list[str]) -> list[str]:
+    """Catalog names a swap node reads for the configured avatars, in :func:`_unpack` order."""
+    return [f"{a}.{d}" for a in avatar_ids for d in AVATAR_INPUTS]
+
+
+def _unpack(avatar_ids: list[str], data: tuple) -> dict[str, dict[str, Any]]:
+    it = iter(data)
+    return {a: {d: next(it) for d in AVATAR_INPUTS} for a in avatar_ids}
+
+
+# used where neither conf nor the command line says (``--params "swap.source=..."`` replaces the
+# whole ``swap`` mapping, so these must not live only in parameters_swap.yml)
+DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": False, "timestep": None}
+
+
+def plan_transfers(params: dict[str, Any]) -> list[dict[str, Any]]:
+    """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``."""
+    defaults = {k: params.get(k, v) if params.get(k) is not None else v for k, v in DEFAULTS.items()}
+    if params.get("source") and params.get("target") and params.get("segments"):
+        plan = [{"source": params["source"], "segments": params["segments"], "target": params["target"]}]
+    else:
+        plan = list(params.get("transfers") or [])
+    out = []
+    for i, item in enumerate(plan):
+        transfer = {**defaults, **{k: v for k, v in item.items() if v is not None}}
+        for key in ("source", "segments", "target"):
+            if not transfer.get(key):
+                raise ValueError(f"swap transfer {i}: parameter '{key}' is missing ({item})")
+        segments = transfer["segments"]
+        transfer["segments"] = [segments] if isinstance(segments, str) else [str(s) for s in segments]
+        if transfer["source"] == transfer["target"]:
+            raise ValueError(f"swap transfer {i}: source and target are both '{transfer['source']}'")
+        transfer["name"] = f"{transfer['source']}__{'+'.join(transfer['segments'])}__{transfer['target']}"
+        out.append(transfer)
+    if not out:
+        raise ValueError("swap: no transfer given; set swap.transfers or swap.source, swap.segments and swap.target")
+    return out
+
+
+def _avatar(avatars: dict[str, dict[str, Any]], avatar: str) -> dict[str, Any]:
+    if avatar not in avatars:
+        raise ValueError(f"swap: avatar '{avatar}' is not configured (parameters 'avatars'); known: {sorted(avatars)}")
+    return avatars[avatar]
+
+
+def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> list[str]:
+    ids: list[str] = []
+    for item in wanted:
+        match = segments[(segments["segment_id"] == item) | (segments["name"] == item)]
+        if match.empty:
+            names = sorted(set(segments["name"]))
+            raise ValueError(f"swap: avatar '{avatar}' has no segment named or numbered '{item}' (names: {names})")
+        ids += match["segment_id"].tolist()
+    return list(dict.fromkeys(ids))
+
+
+def run_transfers(
+    plan: list[dict[str, Any]], semantic: dict[str, Any], *data: Any, avatar_ids: list[str]
+) -> tuple[dict, dict, dict, dict, dict]:
+    """Every planned transfer: merged avatar (+ rig), a global PLY, per-triangle changes, a check."""
+    merged_plys, merged_rigs, global_plys, changes, checks = {}, {}, {}, {}, {}
+    part_regions: dict[str, list[str]] = {}
+    for region, part in semantic["regions"].items():
+        part_regions.setdefault(part, []).append(region)
+    avatars = _unpack(avatar_ids, data)
+    for transfer in plan:
+        source, target, name = transfer["source"], transfer["target"], transfer["name"]
+        src, tgt = _avatar(avatars, source), _avatar(avatars, target)
+        source_rig, target_rig = src["rig"], tgt["rig"]
+        check_topology(source_rig, target_rig, source, target)
+        target_table, segments, members = tgt["point_cloud"], src["segments"], src["segment_gaussians"]
+        members.attrs[gt.ATTR_AVATAR] = source
+        chosen = _pick_segments(segments, transfer["segments"], source)
+        parts = [segment_table(members, sid) for sid in chosen]
+        segment = pd.concat(parts, ignore_index=True)
+        segment.attrs = {**members.attrs, gt.ATTR_SH_DEGREE: gt.sh_degree_of(parts[0])}
+        result = merge_segment(target_table, segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
+        rig = (
+            transplant_rig(source_rig, target_rig, segment[gt.BINDING].to_numpy()) if transfer["hair_transplant"] else target_rig
+        )
+        result.merged.attrs[gt.ATTR_AVATAR] = name
+        timestep = rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
+        world = globalize(result.merged, rig, timestep).drop(columns=gt.BINDING)
+        world.attrs.update({gt.ATTR_FRAME: "global"})
+        names = set(segments.set_index("segment_id").loc[chosen, "name"])
+        expected = sorted({r for n in names for r in part_regions.get(n, [])})
+        check = {
+            "source": source,
+            "target": target,
+            "segments": chosen,
+            "names": sorted(names),
+            "strategy": transfer["strategy"],
+            "transferred": len(result.transferred),
+            "removed": int(result.changes["removed"].sum()),
+            "dimmed": int(result.changes["dimmed"].sum()),
+            "expected_regions": expected,
+            "landing_fraction": landing_fraction(segment[gt.BINDING].to_numpy(), target_rig, expected),
+            "hair_transplant": bool(transfer["hair_transplant"]),
+        }
+        log.info(
+            "%s: %d Gaussians in, %d removed, %d dimmed; %.1f%% land in %s",
+            name,
+            check["transferred"],
+            check["removed"],
+            check["dimmed"],
+            100 * check["landing_fraction"],
+            expected,
+        )
+        merged_plys[name], merged_rigs[name], global_plys[name] = result.merged, rig, world
+        changes[name], checks[name] = result.changes, check
+    return merged_plys, merged_rigs, global_plys, changes, checks
+
+
+def _resolve(value: Any) -> Any:
+    return value() if callable(value) else value
+
+
+def draw_transfers(
+    plan: list[dict[str, Any]], merged_plys: dict, merged_rigs: dict, params: dict[str, Any], *data: Any, avatar_ids: list[str]
+) -> tuple[dict[str, PILImage.Image], dict[str, list[PILImage.Image]]]:
+    """Before/after contact sheets and an animation of each edited avatar over the target's motion."""
+    avatars = _unpack(avatar_ids, data)
+    sheets, animations = {}, {}
+    cameras = cameras_from_params(params)
+    for transfer in plan:
+        name, source, target = transfer["name"], transfer["source"], transfer["target"]
+        edited, edited_rig = _resolve(merged_plys[name]), _resolve(merged_rigs[name])
+        target_table, target_rig = avatars[target]["point_cloud"], avatars[target]["rig"]
+        source_table, source_rig = avatars[source]["point_cloud"], avatars[source]["rig"]
+        timesteps = spread_timesteps(target_rig.num_timesteps, int(params["sheet_timesteps"]))[:3]
+        cams = list(cameras.values())
+        rows = render_grid(
+            lambda t: avatar_splats(source_table, source_rig, t), [source_rig.neutral_timestep], cams, desc=f"{name} source"
+        )
+        labels = [f"source {source}"]
+        for t in timesteps:
+            rows += render_grid(lambda t: avatar_splats(target_table, target_rig, t), [t], cams, desc=f"{name} before")
+            rows += render_grid(lambda t: avatar_splats(edited, edited_rig, t), [t], cams, desc=f"{name} after")
+            labels += [f"before t={t}", f"after t={t}"]
+        sheets[name] = contact_sheet(rows, labels, list(cameras), f"{'+'.join(transfer['segments'])}: {source} -> {target}")
+        anim = params["animation"]
+        camera = orbit_camera(
+            float(anim["view"][0]), float(anim["view"][1]), float(params.get("distance", 0.75)), size=int(anim["image_size"])
+        )
+        animations[name] = animation_frames(edited, edited_rig, camera, caption=name)
+    return sheets, animations

@@ -1,0 +1,47 @@
+"""``kedro run --pipeline=swap`` on two tiny demo avatars, transfer named on the command line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from PIL import Image
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
+from faceparts_pipeline.globalize import globalize
+
+
+def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline):
+    run_pipeline("synthesize")
+    run_pipeline("segment")
+    run_pipeline("swap", swap={"source": "tiny_00", "segments": ["beard"], "target": "tiny_01"})  # as --params nests them
+    name = "tiny_00__beard__tiny_01"
+    out = project / "data" / "07_model_output" / "swaps" / name
+    assert sorted(p.name for p in out.iterdir()) == ["changes.parquet", "global.ply", "point_cloud.ply", "rig.npz"]
+    merged = AvatarPLYDataset(filepath=str(out / "point_cloud.ply")).load()
+    rig = RigDataset(filepath=str(out / "rig.npz")).load()
+    target = AvatarPLYDataset(filepath=str(project / "data" / "01_raw" / "avatars" / "tiny_01" / "point_cloud.ply")).load()
+    check = json.loads((project / "data" / "08_reporting" / "swaps" / name / "ground_truth_check.json").read_text())
+    assert check["names"] == ["beard"] and check["transferred"] > 100
+    assert len(merged) == len(target) - check["removed"] + check["transferred"]
+    landed = np.isin(merged[gt.BINDING].to_numpy()[-check["transferred"] :], rig.regions["beard_zone"]).mean()
+    assert check["landing_fraction"] == landed > 0.5  # most of the (tiny, coarse) beard lands in the beard zone
+    world = globalize(merged, rig, 2)  # an ordinary rigged avatar: it animates with the target's rig
+    assert np.isfinite(world[gt.POSITION].to_numpy()).all()
+    assert gt.BINDING not in AvatarPLYDataset(filepath=str(out / "global.ply")).load().columns
+    pictures = project / "data" / "08_reporting" / "swaps" / name
+    with Image.open(pictures / "animation.gif") as gif:
+        assert gif.n_frames == rig.num_timesteps
+    assert (pictures / "before_after.png").stat().st_size > 1000
+
+
+def test_unknown_segment_name_is_a_clear_error(project, run_pipeline):
+    run_pipeline("synthesize")
+    run_pipeline("segment")
+    try:
+        run_pipeline("swap", swap={"source": "tiny_01", "segments": ["beard"], "target": "tiny_00"})
+    except Exception as exc:  # kedro re-raises the node's error
+        assert "tiny_01" in str(exc) and "no segment named" in str(exc)
+    else:
+        raise AssertionError("a beardless source must not transfer a beard")
