@@ -86,7 +86,8 @@
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: "{avatar}"
 
-# --- swap: outputs are partitioned by transfer name (<source>__<segments>__<target>) ----------
+# --- swap: outputs are partitioned by transfer name (<source>__<segments>__<target>); model
+# outputs carry a version folder (<transfer>/<file>/<version>/<file>, Kedro's versioned layout)
 swap_point_clouds:  # the edited avatars, GaussianAvatars format: segment them like any avatar
   type: partitions.PartitionedDataset
   path: data/07_model_output/swaps

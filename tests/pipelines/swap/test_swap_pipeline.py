@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from kedro.io.core import Version
 from PIL import Image
 
 from faceparts_pipeline import gaussian_table as gt
@@ -19,8 +20,9 @@ def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline)
     name = "tiny_00__beard__tiny_01"
     out = project / "data" / "07_model_output" / "swaps" / name
     assert sorted(p.name for p in out.iterdir()) == ["changes.parquet", "global.ply", "point_cloud.ply", "rig.npz"]
-    merged = AvatarPLYDataset(filepath=str(out / "point_cloud.ply")).load()
-    rig = RigDataset(filepath=str(out / "rig.npz")).load()
+    latest = Version(None, None)  # the outputs are versioned: Kedro's own dataset finds the newest
+    merged = AvatarPLYDataset(filepath=str(out / "point_cloud.ply"), version=latest).load()
+    rig = RigDataset(filepath=str(out / "rig.npz"), version=latest).load()
     target = AvatarPLYDataset(filepath=str(project / "data" / "01_raw" / "avatars" / "tiny_01" / "point_cloud.ply")).load()
     check = json.loads((project / "data" / "08_reporting" / "swaps" / name / "ground_truth_check.json").read_text())
     assert check["names"] == ["beard"] and check["transferred"] > 100
@@ -29,11 +31,13 @@ def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline)
     assert check["landing_fraction"] == landed > 0.5  # most of the (tiny, coarse) beard lands in the beard zone
     world = globalize(merged, rig, 2)  # an ordinary rigged avatar: it animates with the target's rig
     assert np.isfinite(world[gt.POSITION].to_numpy()).all()
-    assert gt.BINDING not in AvatarPLYDataset(filepath=str(out / "global.ply")).load().columns
+    assert gt.BINDING not in AvatarPLYDataset(filepath=str(out / "global.ply"), version=latest).load().columns
     pictures = project / "data" / "08_reporting" / "swaps" / name
     with Image.open(pictures / "animation.gif") as gif:
         assert gif.n_frames == rig.num_timesteps
     assert (pictures / "before_after.png").stat().st_size > 1000
+    run_pipeline("swap", swap={"source": "tiny_00", "segments": ["beard"], "target": "tiny_01"})
+    assert len(list((out / "point_cloud.ply").iterdir())) == 2  # the earlier result is kept
 
 
 def test_unknown_segment_name_is_a_clear_error(project, run_pipeline):

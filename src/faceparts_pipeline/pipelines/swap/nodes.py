@@ -11,6 +11,7 @@ import logging
 from typing import Any
 
 import pandas as pd
+from kedro.io.core import generate_timestamp
 from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
@@ -84,7 +85,12 @@ def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> li
 def run_transfers(
     plan: list[dict[str, Any]], semantic: dict[str, Any], *data: Any, avatar_ids: list[str]
 ) -> tuple[dict, dict, dict, dict, dict]:
-    """Every planned transfer: merged avatar (+ rig), a global PLY, per-triangle changes, a check."""
+    """Every planned transfer: merged avatar (+ rig), a global PLY, per-triangle changes, a check.
+
+    Model outputs are keyed ``<transfer>/<file>/<version>``, Kedro's own versioned layout, so a
+    rerun keeps the earlier results.
+    """
+    version = generate_timestamp()
     merged_plys, merged_rigs, global_plys, changes, checks = {}, {}, {}, {}, {}
     part_regions: dict[str, list[str]] = {}
     for region, part in semantic["regions"].items():
@@ -133,12 +139,20 @@ def run_transfers(
             100 * check["landing_fraction"],
             expected,
         )
-        merged_plys[name], merged_rigs[name], global_plys[name] = result.merged, rig, world
-        changes[name], checks[name] = result.changes, check
+        merged_plys[f"{name}/point_cloud.ply/{version}"] = result.merged
+        merged_rigs[f"{name}/rig.npz/{version}"] = rig
+        global_plys[f"{name}/global.ply/{version}"] = world
+        changes[f"{name}/changes.parquet/{version}"] = result.changes
+        checks[name] = check
     return merged_plys, merged_rigs, global_plys, changes, checks
 
 
-def _resolve(value: Any) -> Any:
+def latest_version(partitions: dict[str, Any], name: str) -> Any:
+    """The newest ``<name>/<file>/<version>`` partition, loaded."""
+    keys = sorted(k for k in partitions if k.split("/")[0] == name)
+    if not keys:
+        raise ValueError(f"swap: no saved result for transfer '{name}'")
+    value = partitions[keys[-1]]
     return value() if callable(value) else value
 
 
@@ -151,7 +165,7 @@ def draw_transfers(
     cameras = cameras_from_params(params)
     for transfer in plan:
         name, source, target = transfer["name"], transfer["source"], transfer["target"]
-        edited, edited_rig = _resolve(merged_plys[name]), _resolve(merged_rigs[name])
+        edited, edited_rig = latest_version(merged_plys, name), latest_version(merged_rigs, name)
         target_table, target_rig = avatars[target]["point_cloud"], avatars[target]["rig"]
         source_table, source_rig = avatars[source]["point_cloud"], avatars[source]["rig"]
         timesteps = spread_timesteps(target_rig.num_timesteps, int(params["sheet_timesteps"]))[:3]
