@@ -129,3 +129,15 @@ swap_animations:
   path: data/08_reporting/swaps
   dataset: faceparts_pipeline.datasets.AnimationDataset
   filename_suffix: /animation.gif
+
+# An edited avatar is an avatar like any other: list "swap_<transfer>" under `avatars` to segment
+# (or evaluate) it; these more specific patterns win over "{avatar}.point_cloud" / "{avatar}.rig".
+"swap_{transfer}.point_cloud":
+  type: faceparts_pipeline.datasets.AvatarPLYDataset
+  filepath: data/07_model_output/swaps/{transfer}/point_cloud.ply
+  versioned: true
+
+"swap_{transfer}.rig":
+  type: faceparts_pipeline.datasets.RigDataset
+  filepath: data/07_model_output/swaps/{transfer}/rig.npz
+  versioned: true

@@ -25,10 +25,10 @@ from faceparts_pipeline.rig import Rig
 # for similar textures); the demo shows the method where it is meant to work.
 LOOKS = [
     # skin, hair, iris, clothing
-    ((0.93, 0.76, 0.64), (0.25, 0.15, 0.08), (0.30, 0.18, 0.08), (0.12, 0.22, 0.60)),
-    ((0.85, 0.64, 0.50), (0.08, 0.06, 0.05), (0.20, 0.35, 0.55), (0.15, 0.50, 0.22)),
+    ((0.93, 0.76, 0.64), (0.25, 0.15, 0.08), (0.22, 0.13, 0.06), (0.12, 0.22, 0.60)),
+    ((0.85, 0.64, 0.50), (0.08, 0.06, 0.05), (0.12, 0.20, 0.32), (0.15, 0.50, 0.22)),
     ((0.72, 0.52, 0.39), (0.10, 0.07, 0.05), (0.25, 0.15, 0.07), (0.45, 0.20, 0.60)),
-    ((0.58, 0.40, 0.29), (0.07, 0.05, 0.04), (0.22, 0.13, 0.06), (0.10, 0.48, 0.55)),
+    ((0.66, 0.47, 0.35), (0.07, 0.05, 0.04), (0.20, 0.12, 0.05), (0.10, 0.48, 0.55)),
     ((0.96, 0.80, 0.70), (0.55, 0.22, 0.09), (0.25, 0.42, 0.30), (0.28, 0.28, 0.72)),
     ((0.78, 0.58, 0.45), (0.20, 0.12, 0.07), (0.28, 0.17, 0.08), (0.10, 0.40, 0.25)),
 ]
@@ -142,7 +142,8 @@ def _part_faces(regions: dict[str, np.ndarray], mesh: hm.HeadMesh, app: Appearan
     return parts
 
 
-def _counts(parts: dict[str, np.ndarray], areas: np.ndarray, total: int) -> dict[str, int]:
+def _counts(parts: dict[str, np.ndarray], total: int) -> dict[str, int]:
+    """Gaussians per part from the part shares (left/right parts split their share)."""
     share = {}
     for name in parts:
         base = name.split("_", 1)[-1] if name.startswith(("left_", "right_")) else name
@@ -165,7 +166,7 @@ def synthesize_avatar(avatar_id: str, index: int, num_gaussians: int, num_timest
     tri = neutral[rig.faces]
     areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     parts = _part_faces(regions, mesh, app)
-    counts = _counts(parts, areas, num_gaussians)
+    counts = _counts(parts, num_gaussians)
 
     chunks, labels = [], []
     for name, faces in parts.items():

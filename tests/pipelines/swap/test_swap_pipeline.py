@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from kedro.framework.session import KedroSession
 from kedro.io.core import Version
 from PIL import Image
 
@@ -38,6 +39,10 @@ def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline)
     assert (pictures / "before_after.png").stat().st_size > 1000
     run_pipeline("swap", swap={"source": "tiny_00", "segments": ["beard"], "target": "tiny_01"})
     assert len(list((out / "point_cloud.ply").iterdir())) == 2  # the earlier result is kept
+    with KedroSession.create(project_path=project) as session:  # the catalog serves it as an avatar
+        catalog = session.load_context().catalog
+        edited = catalog.load(f"swap_{name}.point_cloud")
+        assert len(edited) == len(merged) and catalog.load(f"swap_{name}.rig").num_faces == rig.num_faces
 
 
 def test_unknown_segment_name_is_a_clear_error(project, run_pipeline):
