@@ -29,6 +29,7 @@ lint: $(STAMP)
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/render.py
+	$(PY) benchmarks/hashgrid.py
 
 viz: $(STAMP)
 	$(VENV)/bin/kedro viz run
