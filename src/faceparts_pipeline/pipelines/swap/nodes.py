@@ -43,7 +43,7 @@ DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": Fals
 
 def plan_transfers(params: dict[str, Any]) -> list[dict[str, Any]]:
     """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``."""
-    defaults = {k: params.get(k, v) if params.get(k) is not None else v for k, v in DEFAULTS.items()}
+    defaults = {k: v if params.get(k) is None else params[k] for k, v in DEFAULTS.items()}
     if params.get("source") and params.get("target") and params.get("segments"):
         plan = [{"source": params["source"], "segments": params["segments"], "target": params["target"]}]
     else:
