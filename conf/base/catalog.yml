@@ -141,3 +141,39 @@ swap_animations:
   type: faceparts_pipeline.datasets.RigDataset
   filepath: data/07_model_output/swaps/{transfer}/rig.npz
   versioned: true
+
+# --- sweep ---------------------------------------------------------------------------------
+"{avatar}.sweep_cells":
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/{avatar}/sweep_cells.parquet
+  versioned: true
+
+"{avatar}.sweep_sheet":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  artifact_path: "{avatar}"
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/{avatar}/sweep_segments_by_k.png
+
+sweep_summary:
+  type: pandas.ParquetDataset
+  filepath: data/08_reporting/sweep/summary.parquet
+  versioned: true
+
+sweep_summary_csv:  # the same table, readable in the MLflow UI's artifact view
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: pandas.CSVDataset
+    filepath: data/08_reporting/sweep/summary.csv
+
+sweep_plot_k:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/sweep/metrics_vs_k.png
+
+sweep_plot_eps:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/sweep/metrics_vs_eps.png

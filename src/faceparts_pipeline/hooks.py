@@ -1,4 +1,4 @@
-"""Project hooks: flat MLflow parameters for segment runs.
+"""Project hooks: flat MLflow parameters for segment runs, child runs for sweep cells.
 
 kedro-mlflow logs every parameter under its dotted path (``segment.model.k``); sweeps and the
 MLflow UI's compare view want the short names the paper uses (``k``, ``eps``, ``min_samples``,
@@ -33,3 +33,18 @@ class FlatMlflowParamsHook:
             return
         params = catalog.load("params:segment")
         mlflow.log_params({k: str(v) for k, v in flat_segment_params(params).items()})
+
+
+class SweepRunsHook:
+    """Each row a sweep node returns becomes an MLflow child run of the pipeline's run."""
+
+    @hook_impl
+    def after_node_run(self, node: Any, outputs: dict[str, Any]) -> None:
+        if not node.name.endswith("sweep_cells") or mlflow.active_run() is None:
+            return
+        cells = next(v for k, v in outputs.items() if k.endswith("sweep_cells"))
+        param_columns = ["avatar", "k", "eps", "min_samples", "epochs"]
+        for row in cells.to_dict("records"):
+            with mlflow.start_run(nested=True, run_name=f"{row['avatar']} k={row['k']} eps={row['eps']}"):
+                mlflow.log_params({c: row[c] for c in param_columns})
+                mlflow.log_metrics({c: float(v) for c, v in row.items() if c not in param_columns})

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from kedro.pipeline import Pipeline
 
-from faceparts_pipeline.pipelines import segment, swap, synthesize
+from faceparts_pipeline.pipelines import segment, swap, sweep, synthesize
 from faceparts_pipeline.project_config import configured_avatar_ids, demo_avatar_ids, load_parameters, project_path
 
 
@@ -21,4 +21,12 @@ def register_pipelines() -> dict[str, Pipeline]:
     synth = synthesize.create_pipeline(demo)
     seg = segment.create_pipeline(avatars, scored)
     transfer = swap.create_pipeline(avatars)
-    return {"__default__": synth + seg + transfer, "synthesize": synth, "segment": seg, "swap": transfer}
+    swept = (params.get("sweep") or {}).get("avatars") or avatars
+    grid = sweep.create_pipeline(list(swept), scored | {a for a in swept if (raw / a / "ground_truth.parquet").exists()})
+    return {
+        "__default__": synth + seg + transfer,
+        "synthesize": synth,
+        "segment": seg,
+        "swap": transfer,
+        "sweep": grid,
+    }

@@ -11,6 +11,7 @@ import pytest
 import yaml
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
+from mlflow.tracking import MlflowClient
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 TINY = {
@@ -23,6 +24,7 @@ TINY = {
         "animation": {"image_size": 40, "view": [25.0, 5.0], "fps": 8},
     },
 }
+TINY_SWEEP = {"avatars": ["tiny_00"], "k": [2, 3], "eps": ["auto", 0.006], "min_samples": 5, "training": {"epochs": 2}}
 TINY_SEGMENT = {  # merged over conf/base/parameters_segment.yml
     "model": {"k": 3, "hash_grid": {"num_levels": 8, "log2_table_size": 14, "min_res": 8, "max_res": 256}},
     "training": {"epochs": 4, "batch_size": 1024},
@@ -48,11 +50,25 @@ def project(tmp_path, monkeypatch) -> Path:
     (root / "conf" / "local").mkdir()
     shutil.copy(PROJECT_ROOT / "conf" / "logging.yml", root / "conf")
     segment = yaml.safe_load((PROJECT_ROOT / "conf" / "base" / "parameters_segment.yml").read_text())["segment"]
-    for name, values in {**TINY, "segment": _merge(segment, TINY_SEGMENT)}.items():
+    for name, values in {**TINY, "segment": _merge(segment, TINY_SEGMENT), "sweep": TINY_SWEEP}.items():
         (root / "conf" / "local" / f"parameters_{name}.yml").write_text(yaml.safe_dump({name: values}))
     monkeypatch.chdir(root)
     monkeypatch.setenv("KEDRO_DISABLE_TELEMETRY", "true")
     return root
+
+
+def tracking_client() -> MlflowClient:
+    """The store the last run wrote to (MLflow keeps one store per URI for the whole process)."""
+    return MlflowClient(tracking_uri=mlflow.get_tracking_uri())
+
+
+def latest_run(client: MlflowClient, name: str):
+    """The newest top-level run called ``name`` in the project's experiment."""
+    experiment = client.get_experiment_by_name("faceparts_pipeline")
+    runs = client.search_runs(
+        [experiment.experiment_id], filter_string=f"attributes.run_name = '{name}'", order_by=["start_time DESC"]
+    )
+    return next(r for r in runs if "mlflow.parentRunId" not in r.data.tags)
 
 
 @pytest.fixture
@@ -60,8 +76,13 @@ def run_pipeline(project) -> Callable[..., dict]:
     """Run a registered pipeline of the project copy through a real KedroSession."""
 
     def run(name: str, **runtime_params) -> dict:
-        while mlflow.active_run() is not None:  # a failed run of an earlier test may still be open
-            mlflow.end_run()
+        for _ in range(10):  # a failed run of an earlier test (in another store) may still be open
+            if mlflow.active_run() is None:
+                break
+            try:
+                mlflow.end_run()  # pops the run first, then marks it finished in its store
+            except mlflow.exceptions.MlflowException:
+                pass
         bootstrap_project(project)
         with KedroSession.create(project_path=project, runtime_params=runtime_params or None) as session:
             return session.run(pipeline_names=[name])

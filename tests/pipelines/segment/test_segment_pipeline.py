@@ -6,13 +6,13 @@ import json
 
 import numpy as np
 import pandas as pd
-from mlflow.tracking import MlflowClient
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, TorchModelDataset
 from faceparts_pipeline.demo.regions import REGION_ORDER
 from faceparts_pipeline.segment.catalog import SEGMENT_COLUMNS
 from faceparts_pipeline.segment.checkpoint import relabel
+from tests.pipelines.conftest import latest_run, tracking_client
 
 AVATARS = ("tiny_00", "tiny_01")
 AVATAR_REGIONS = [*REGION_ORDER, "unassigned"]
@@ -51,11 +51,8 @@ def test_segment_writes_catalog_scores_and_mlflow_run(project, run_pipeline):
         channels = pd.read_parquet(_latest(out / "channels.parquet"))["channel"].to_numpy()
         np.testing.assert_array_equal(relabel(checkpoint, features[["u", "v", "w"]].to_numpy(np.float32)), channels)
 
-    client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
-    experiment = client.get_experiment_by_name("faceparts_pipeline")
-    runs = client.search_runs([experiment.experiment_id])
-    assert len(runs) == 1
-    run = runs[0]
+    client = tracking_client()
+    run = latest_run(client, "segment")  # one run for the whole segment pipeline
     assert {"k", "eps", "min_samples", "tau_start", "tau_end", "epochs", "lr"} <= set(run.data.params)
     assert run.data.params["k"] == "3"
     metrics = run.data.metrics

@@ -1,0 +1,133 @@
+"""Thin nodes of the sweep: one model per k, DBSCAN re-run for every eps, then a summary.
+
+Each row of a sweep table is one (avatar, k, eps) cell; :class:`faceparts_pipeline.hooks.SweepRunsHook`
+turns the rows into MLflow child runs of the sweep's run.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from PIL import Image as PILImage  # noqa: E402
+
+from faceparts_pipeline import gaussian_table as gt  # noqa: E402
+from faceparts_pipeline.pipelines.segment.nodes import INPUT_COLUMNS  # noqa: E402
+from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params  # noqa: E402
+from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
+from faceparts_pipeline.rig import Rig  # noqa: E402
+from faceparts_pipeline.segment.cluster import NOISE, cluster_channels  # noqa: E402
+from faceparts_pipeline.segment.features import FEATURE_NAMES  # noqa: E402
+from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs  # noqa: E402
+from faceparts_pipeline.segment.scores import segment_ids, segmentation_scores  # noqa: E402
+from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+
+def sweep_cells(
+    features: pd.DataFrame,
+    global_gaussians: pd.DataFrame,
+    segment: dict[str, Any],
+    sweep: dict[str, Any],
+    ground_truth: pd.DataFrame | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Train once per k, cluster for every eps: one row of parameters and metrics per cell.
+
+    Also returns the segment label of every Gaussian for each k at the first eps (for pictures).
+    """
+    avatar = features.attrs.get(gt.ATTR_AVATAR, "") or global_gaussians.attrs.get(gt.ATTR_AVATAR, "")
+    xyz = features[INPUT_COLUMNS].to_numpy(np.float32)
+    targets = features[FEATURE_NAMES].to_numpy(np.float32)
+    world = global_gaussians[gt.POSITION].to_numpy(np.float64)
+    min_samples = int(sweep.get("min_samples", segment["dbscan"]["min_samples"]))
+    training = TrainingConfig(**{**segment["training"], **sweep.get("training", {})})
+    truth = ground_truth["part"].astype(str).to_numpy() if ground_truth is not None else None
+    rows, labels = [], {}
+    for k in sweep["k"]:
+        model_config = DisentanglerConfig.from_dict({**segment["model"], "k": int(k)})
+        result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} k={k}")
+        channels = result.model.label(PointInputs.build(xyz, model_config))
+        for j, eps in enumerate(sweep["eps"]):
+            clusters = cluster_channels(world, channels, eps, min_samples).cluster
+            segments = segment_ids(channels, clusters)
+            row = {
+                "avatar": avatar,
+                "k": int(k),
+                "eps": str(eps),
+                "min_samples": min_samples,
+                "epochs": training.epochs,
+                "final_loss": result.loss_history[-1],
+                "channels_used": int((result.channel_usage > 0).sum()),
+                "num_segments": int(len(np.unique(segments[segments >= 0]))),
+                "noise_fraction": float((clusters == NOISE).mean()),
+            }
+            if truth is not None:
+                scores = segmentation_scores(channels, clusters, truth)
+                row.update({"ari_channels": scores["ari_channels"], "ari_segments": scores["ari_segments"]})
+                row.update({f"best_iou_{p}": v for p, v in scores["best_iou"].items()})
+                row["mean_best_iou"] = float(np.mean(list(scores["best_iou"].values())))
+            rows.append(row)
+            if j == 0:
+                labels[f"k{k}"] = segments
+        log.info("%s k=%d: %s", avatar, k, [(r["eps"], r["num_segments"]) for r in rows if r["k"] == k])
+    return pd.DataFrame(rows), pd.DataFrame(labels)
+
+
+def summarize_sweep(*tables: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """All avatars' cells in one table (for the catalog, and a copy for MLflow)."""
+    summary = pd.concat(tables, ignore_index=True)
+    return summary, summary
+
+
+def _figure_to_image(fig) -> PILImage.Image:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    buffer.seek(0)
+    return PILImage.open(buffer).convert("RGB")
+
+
+def plot_sweep(summary: pd.DataFrame) -> tuple[PILImage.Image, PILImage.Image]:
+    """Metrics against k (first eps) and against eps (every k), one line per avatar."""
+    metrics = [m for m in ("ari_segments", "mean_best_iou", "num_segments", "noise_fraction") if m in summary]
+    by_k, axes_k = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 3.2))
+    by_eps, axes_e = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 3.2))
+    first_eps = summary["eps"].iloc[0]
+    for ax_k, ax_e, metric in zip(np.atleast_1d(axes_k), np.atleast_1d(axes_e), metrics, strict=True):
+        for avatar, rows in summary.groupby("avatar"):
+            sel = rows[rows["eps"] == first_eps].sort_values("k")
+            ax_k.plot(sel["k"], sel[metric], marker="o", label=avatar)
+            for k, cell in rows.groupby("k"):
+                ax_e.plot(cell["eps"], cell[metric], marker="o", label=f"{avatar} k={k}")
+        ax_k.set(xlabel="bottleneck size k", title=f"{metric} (eps={first_eps})")
+        ax_e.set(xlabel="DBSCAN eps", title=metric)
+    np.atleast_1d(axes_k)[0].legend(fontsize=7)
+    np.atleast_1d(axes_e)[0].legend(fontsize=6)
+    return _figure_to_image(by_k), _figure_to_image(by_eps)
+
+
+def draw_sweep(gaussians: pd.DataFrame, rig: Rig, labels: pd.DataFrame, params: dict[str, Any]) -> PILImage.Image:
+    """Segments for every k side by side (the paper's bottleneck-size figure), front view."""
+    avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
+    camera = next(iter(cameras_from_params(params).values()))
+    row = []
+    for column in labels.columns:
+        seg = labels[column].to_numpy()
+        ids = {s: i for i, s in enumerate(np.unique(seg[seg >= 0]))}
+        palette = np.array(categorical_colours(max(len(ids), 1)), dtype=np.float32)
+        rgb = np.full((len(seg), 3), 0.75, dtype=np.float32)
+        keep = seg >= 0
+        rgb[keep] = palette[[ids[s] for s in seg[keep]]]
+        t = rig.neutral_timestep
+        row += render_grid(lambda _, rgb=rgb: avatar_splats(gaussians, rig, t, rgb), [t], [camera], desc=f"{avatar} {column}")[0]
+    return contact_sheet(
+        [row], [avatar], [c.replace("k", "k=") for c in labels.columns], f"{avatar}: segments by bottleneck size"
+    )

@@ -1,0 +1,50 @@
+"""A tiny sweep (2 k x 2 eps) through a real KedroSession; MLflow holds parent and children."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pandas as pd
+
+from tests.pipelines.conftest import latest_run, tracking_client
+
+
+def test_sweep_logs_one_parent_and_a_child_per_cell(project, run_pipeline):
+    run_pipeline("synthesize")
+    run_pipeline("sweep")
+    client = tracking_client()
+    parent = latest_run(client, "sweep")
+    experiment = client.get_experiment_by_name("faceparts_pipeline")
+    children = client.search_runs([experiment.experiment_id], filter_string=f"tags.mlflow.parentRunId = '{parent.info.run_id}'")
+    assert len(children) == 4
+    cells = {(c.data.params["k"], c.data.params["eps"]) for c in children}
+    assert cells == {("2", "auto"), ("2", "0.006"), ("3", "auto"), ("3", "0.006")}
+    for child in children:
+        assert child.data.params["avatar"] == "tiny_00" and child.data.params["min_samples"] == "5"
+        assert {"num_segments", "noise_fraction", "ari_segments", "final_loss", "best_iou_hair"} <= set(child.data.metrics)
+    summary_dir = project / "data" / "08_reporting" / "sweep"
+    versions = sorted((summary_dir / "summary.parquet").iterdir())
+    summary = pd.read_parquet(versions[-1] / "summary.parquet")
+    assert len(summary) == 4 and set(summary["k"]) == {2, 3}
+    assert (summary_dir / "metrics_vs_k.png").exists() and (summary_dir / "metrics_vs_eps.png").exists()
+    artifacts = {a.path for a in client.list_artifacts(parent.info.run_id)}
+    assert {"metrics_vs_k.png", "metrics_vs_eps.png", "summary.csv"} <= artifacts
+
+
+def test_kedro_viz_build_runs_offline_and_lists_the_segment_nodes(project):
+    result = subprocess.run(
+        [sys.executable, "-m", "kedro", "viz", "build"],
+        cwd=project,
+        capture_output=True,
+        check=False,  # the assertion below shows stderr
+        text=True,
+        timeout=300,
+        env={"PATH": "/usr/bin:/bin", "KEDRO_DISABLE_TELEMETRY": "true", "HOME": str(project)},
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    main = json.loads((project / "build" / "api" / "main").read_text())
+    names = {n["name"] for n in main["nodes"] if n.get("type") == "task"}
+    assert {"globalize", "build_features", "train_disentangler", "label", "dbscan", "catalog_segments", "score"} <= names
+    assert {"segment", "sweep", "swap"} <= {p["id"] for p in main["pipelines"]}
