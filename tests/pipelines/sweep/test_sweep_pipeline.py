@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pandas as pd
+from PIL import Image
 
 from tests.pipelines.conftest import latest_run, tracking_client
 
@@ -29,6 +30,8 @@ def test_sweep_logs_one_parent_and_a_child_per_cell(project, run_pipeline):
     summary = pd.read_parquet(versions[-1] / "summary.parquet")
     assert len(summary) == 4 and set(summary["k"]) == {2, 3}
     assert (summary_dir / "metrics_vs_k.png").exists() and (summary_dir / "metrics_vs_eps.png").exists()
+    with Image.open(project / "data" / "08_reporting" / "tiny_00" / "sweep_segments_by_k.png") as sheet:
+        assert sheet.width > 2 * 48 and sheet.height > 2 * 48  # channels and segments for k = 2, 3
     artifacts = {a.path for a in client.list_artifacts(parent.info.run_id)}
     assert {"metrics_vs_k.png", "metrics_vs_eps.png", "summary.csv"} <= artifacts
 

@@ -41,7 +41,7 @@ def sweep_cells(
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Train once per k, cluster for every eps: one row of parameters and metrics per cell.
 
-    Also returns the segment label of every Gaussian for each k at the first eps (for pictures).
+    Also returns every Gaussian's channel and segment for each k (segments at the first eps), for pictures.
     """
     avatar = features.attrs.get(gt.ATTR_AVATAR, "") or global_gaussians.attrs.get(gt.ATTR_AVATAR, "")
     xyz = features[INPUT_COLUMNS].to_numpy(np.float32)
@@ -76,7 +76,8 @@ def sweep_cells(
                 row["mean_best_iou"] = float(np.mean(list(scores["best_iou"].values())))
             rows.append(row)
             if j == 0:
-                labels[f"k{k}"] = segments
+                labels[f"channel_k{k}"] = channels.astype(np.int64)
+                labels[f"segment_k{k}"] = segments
         log.info("%s k=%d: %s", avatar, k, [(r["eps"], r["num_segments"]) for r in rows if r["k"] == k])
     return pd.DataFrame(rows), pd.DataFrame(labels)
 
@@ -114,20 +115,28 @@ def plot_sweep(summary: pd.DataFrame) -> tuple[PILImage.Image, PILImage.Image]:
     return _figure_to_image(by_k), _figure_to_image(by_eps)
 
 
+def _label_colours(values: np.ndarray) -> np.ndarray:
+    ids = {v: i for i, v in enumerate(np.unique(values[values >= 0]))}
+    palette = np.array(categorical_colours(max(len(ids), 1)), dtype=np.float32)
+    rgb = np.full((len(values), 3), 0.75, dtype=np.float32)  # noise grey
+    keep = values >= 0
+    rgb[keep] = palette[[ids[v] for v in values[keep]]]
+    return rgb
+
+
 def draw_sweep(gaussians: pd.DataFrame, rig: Rig, labels: pd.DataFrame, params: dict[str, Any]) -> PILImage.Image:
-    """Segments for every k side by side (the paper's bottleneck-size figure), front view."""
+    """Channels and segments for every k side by side (the paper's bottleneck-size figure)."""
     avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
     camera = next(iter(cameras_from_params(params).values()))
-    row = []
-    for column in labels.columns:
-        seg = labels[column].to_numpy()
-        ids = {s: i for i, s in enumerate(np.unique(seg[seg >= 0]))}
-        palette = np.array(categorical_colours(max(len(ids), 1)), dtype=np.float32)
-        rgb = np.full((len(seg), 3), 0.75, dtype=np.float32)
-        keep = seg >= 0
-        rgb[keep] = palette[[ids[s] for s in seg[keep]]]
-        t = rig.neutral_timestep
-        row += render_grid(lambda _, rgb=rgb: avatar_splats(gaussians, rig, t, rgb), [t], [camera], desc=f"{avatar} {column}")[0]
-    return contact_sheet(
-        [row], [avatar], [c.replace("k", "k=") for c in labels.columns], f"{avatar}: segments by bottleneck size"
-    )
+    ks = [c.removeprefix("channel_k") for c in labels.columns if c.startswith("channel_k")]
+    t = rig.neutral_timestep
+    rows = []
+    for kind in ("channel", "segment"):
+        row = []
+        for k in ks:
+            rgb = _label_colours(labels[f"{kind}_k{k}"].to_numpy())
+            row += render_grid(
+                lambda _, rgb=rgb: avatar_splats(gaussians, rig, t, rgb), [t], [camera], desc=f"{avatar} {kind} k={k}"
+            )[0]
+        rows.append(row)
+    return contact_sheet(rows, ["channels", "segments"], [f"k={k}" for k in ks], f"{avatar}: bottleneck size k")
