@@ -24,7 +24,15 @@ def test_sweep_logs_one_parent_and_a_child_per_cell(project, run_pipeline):
     assert cells == {("2", "auto"), ("2", "0.006"), ("3", "auto"), ("3", "0.006")}
     for child in children:
         assert child.data.params["avatar"] == "tiny_00" and child.data.params["min_samples"] == "5"
-        assert {"num_segments", "noise_fraction", "ari_segments", "final_loss", "best_iou_hair"} <= set(child.data.metrics)
+        assert {
+            "num_segments",
+            "noise_fraction",
+            "ari_segments",
+            "final_loss",
+            "best_iou_hair",
+            "channel_usage_0",
+            "channel_usage_1",
+        } <= set(child.data.metrics)
     summary_dir = project / "data" / "08_reporting" / "sweep"
     versions = sorted((summary_dir / "summary.parquet").iterdir())
     summary = pd.read_parquet(versions[-1] / "summary.parquet")

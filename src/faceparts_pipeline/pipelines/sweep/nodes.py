@@ -68,6 +68,7 @@ def sweep_cells(
                 "channels_used": int((result.channel_usage > 0).sum()),
                 "num_segments": int(len(np.unique(segments[segments >= 0]))),
                 "noise_fraction": float((clusters == NOISE).mean()),
+                **{f"channel_usage_{c}": float(u) for c, u in enumerate(result.channel_usage)},
             }
             if truth is not None:
                 scores = segmentation_scores(channels, clusters, truth)
