@@ -177,3 +177,45 @@ sweep_plot_eps:
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
     filepath: data/08_reporting/sweep/metrics_vs_eps.png
+
+# --- evaluate (paper Table 1): renders of this run, readings and scores versioned -------------
+evaluation_plan:
+  type: json.JSONDataset
+  filepath: data/08_reporting/evaluation/plan.json
+
+evaluation_renders:  # original/<avatar>/t<t>_<view>.png and edited/<pair>/t<t>_<view>.png
+  type: partitions.PartitionedDataset
+  path: data/07_model_output/evaluation/renders
+  dataset: faceparts_pipeline.datasets.ImageDataset
+  filename_suffix: .png
+  overwrite: true  # the set of this run only: stale pairs must not be read back
+
+evaluation_readings:  # one row per render: identity, blendshapes, pose, Inception features
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/evaluation/readings.parquet
+  versioned: true
+
+evaluation_models:
+  type: json.JSONDataset
+  filepath: data/08_reporting/evaluation/models.json
+
+evaluation_frames:  # one row per (pair, timestep, view): ID, AED, APD and what was detected
+  type: pandas.ParquetDataset
+  filepath: data/07_model_output/evaluation/frame_scores.parquet
+  versioned: true
+
+evaluation_table:
+  type: pandas.ParquetDataset
+  filepath: data/08_reporting/evaluation/table1.parquet
+  versioned: true
+
+evaluation_table_md:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  artifact_path: evaluation
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/evaluation/table1.md
+
+evaluation_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: evaluate

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from kedro.pipeline import Pipeline
 
-from faceparts_pipeline.pipelines import segment, swap, sweep, synthesize
+from faceparts_pipeline.pipelines import evaluate, segment, swap, sweep, synthesize
 from faceparts_pipeline.project_config import configured_avatar_ids, demo_avatar_ids, load_parameters, project_path
 
 
@@ -23,10 +23,13 @@ def register_pipelines() -> dict[str, Pipeline]:
     transfer = swap.create_pipeline(avatars)
     swept = (params.get("sweep") or {}).get("avatars") or avatars
     grid = sweep.create_pipeline(list(swept), scored | {a for a in swept if (raw / a / "ground_truth.parquet").exists()})
+    evaluated = (params.get("evaluate") or {}).get("avatars") or avatars
+    scoring = evaluate.create_pipeline(list(evaluated))
     return {
-        "__default__": synth + seg + transfer,
+        "__default__": synth + seg + transfer + scoring,
         "synthesize": synth,
         "segment": seg,
         "swap": transfer,
         "sweep": grid,
+        "evaluate": scoring,
     }

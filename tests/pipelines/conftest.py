@@ -76,7 +76,9 @@ def run_pipeline(project) -> Callable[..., dict]:
     """Run a registered pipeline of the project copy through a real KedroSession."""
 
     def run(name: str, **runtime_params) -> dict:
-        for _ in range(10):  # a failed run of an earlier test (in another store) may still be open
+        # a failed run of an earlier test (in another store) may still be open, and kedro-mlflow's
+        # datasets push the pipeline's run once more onto MLflow's stack per save: empty it
+        for _ in range(10_000):
             if mlflow.active_run() is None:
                 break
             try:

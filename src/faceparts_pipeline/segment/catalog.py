@@ -121,3 +121,11 @@ def segment_table(gaussians: pd.DataFrame, segment_id: str) -> pd.DataFrame:
     table = gaussians[gaussians["segment_id"] == segment_id].drop(columns="segment_id").reset_index(drop=True)
     table.attrs = dict(gaussians.attrs)
     return table
+
+
+def segments_table(gaussians: pd.DataFrame, segment_ids: list[str], source: str) -> pd.DataFrame:
+    """Several segments of avatar ``source`` as one Gaussian table, ready to transfer."""
+    parts = [segment_table(gaussians, sid) for sid in segment_ids]
+    table = pd.concat(parts, ignore_index=True)
+    table.attrs = {**gaussians.attrs, gt.ATTR_AVATAR: source, gt.ATTR_SH_DEGREE: gt.sh_degree_of(parts[0])}
+    return table

@@ -19,7 +19,7 @@ from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params
 from faceparts_pipeline.render.camera import orbit_camera
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
-from faceparts_pipeline.segment.catalog import segment_table
+from faceparts_pipeline.segment.catalog import segments_table
 from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, transplant_rig
 
 log = logging.getLogger(__name__)
@@ -27,11 +27,11 @@ AVATAR_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
 
 
 def avatar_inputs(avatar_ids: list[str]) -> list[str]:
-    """Catalog names a swap node reads for the configured avatars, in :func:`_unpack` order."""
+    """Catalog names a swap node reads for the configured avatars, in :func:`unpack_avatars` order."""
     return [f"{a}.{d}" for a in avatar_ids for d in AVATAR_INPUTS]
 
 
-def _unpack(avatar_ids: list[str], data: tuple) -> dict[str, dict[str, Any]]:
+def unpack_avatars(avatar_ids: list[str], data: tuple) -> dict[str, dict[str, Any]]:
     it = iter(data)
     return {a: {d: next(it) for d in AVATAR_INPUTS} for a in avatar_ids}
 
@@ -95,18 +95,15 @@ def run_transfers(
     part_regions: dict[str, list[str]] = {}
     for region, part in semantic["regions"].items():
         part_regions.setdefault(part, []).append(region)
-    avatars = _unpack(avatar_ids, data)
+    avatars = unpack_avatars(avatar_ids, data)
     for transfer in plan:
         source, target, name = transfer["source"], transfer["target"], transfer["name"]
         src, tgt = _avatar(avatars, source), _avatar(avatars, target)
         source_rig, target_rig = src["rig"], tgt["rig"]
         check_topology(source_rig, target_rig, source, target)
         target_table, segments, members = tgt["point_cloud"], src["segments"], src["segment_gaussians"]
-        members.attrs[gt.ATTR_AVATAR] = source
         chosen = _pick_segments(segments, transfer["segments"], source)
-        parts = [segment_table(members, sid) for sid in chosen]
-        segment = pd.concat(parts, ignore_index=True)
-        segment.attrs = {**members.attrs, gt.ATTR_SH_DEGREE: gt.sh_degree_of(parts[0])}
+        segment = segments_table(members, chosen, source)
         result = merge_segment(target_table, segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
         rig = (
             transplant_rig(source_rig, target_rig, segment[gt.BINDING].to_numpy()) if transfer["hair_transplant"] else target_rig
@@ -160,7 +157,7 @@ def draw_transfers(
     plan: list[dict[str, Any]], merged_plys: dict, merged_rigs: dict, params: dict[str, Any], *data: Any, avatar_ids: list[str]
 ) -> tuple[dict[str, PILImage.Image], dict[str, list[PILImage.Image]]]:
     """Before/after contact sheets and an animation of each edited avatar over the target's motion."""
-    avatars = _unpack(avatar_ids, data)
+    avatars = unpack_avatars(avatar_ids, data)
     sheets, animations = {}, {}
     cameras = cameras_from_params(params)
     for transfer in plan:

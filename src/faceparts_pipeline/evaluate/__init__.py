@@ -1,0 +1,1 @@
+"""Face-part transfer evaluation: the paper's ID, AED, APD and FID with offline models."""

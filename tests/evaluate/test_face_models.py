@@ -1,0 +1,81 @@
+"""The offline face models on real pictures: a photo shipped in matplotlib and a rendered demo avatar."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+from PIL import Image
+
+from faceparts_pipeline.evaluate.distribution import frechet_distance
+from faceparts_pipeline.evaluate.metrics import identity_similarity, mean_abs_distance
+from faceparts_pipeline.evaluate.readings import FaceModels, read_faces
+from faceparts_pipeline.render.camera import orbit_camera
+from faceparts_pipeline.render.pictures import avatar_splats
+from faceparts_pipeline.render.renderer import render
+
+PHOTO = Path(matplotlib.get_data_path()) / "sample_data" / "grace_hopper.jpg"  # a real portrait
+
+
+@pytest.fixture(scope="module")
+def models():
+    loaded = FaceModels.load()
+    yield loaded
+    loaded.close()
+
+
+@pytest.fixture(scope="module")
+def photo() -> np.ndarray:
+    with Image.open(PHOTO) as image:
+        return np.asarray(image.convert("RGB").resize((256, 320)))
+
+
+def _avatar_render(avatar, yaw: float = 0.0, timestep: int = 0) -> np.ndarray:
+    camera = orbit_camera(yaw, 0.0, 0.6, size=192)
+    return render(avatar_splats(avatar.gaussians, avatar.rig, timestep), camera, (1, 1, 1)).to_uint8()
+
+
+def test_identity_is_one_for_the_same_image_high_for_an_edit_and_low_for_another_face(models, photo, tiny_avatar):
+    same = models.identity.embed(photo)
+    brighter = models.identity.embed(np.clip(photo.astype(int) + 30, 0, 255).astype(np.uint8))
+    other = models.identity.embed(_avatar_render(tiny_avatar))
+    assert same is not None and brighter is not None and other is not None
+    assert identity_similarity(same, same) == pytest.approx(1.0)
+    assert identity_similarity(same, brighter) > 0.8
+    assert identity_similarity(same, other) < 0.4  # SFace's same-person threshold is about 0.36
+
+
+def test_expression_and_pose_are_zero_for_identical_images_and_pose_sees_a_turned_head(models, tiny_avatar):
+    front, again, turned = (models.analysis.analyse(_avatar_render(tiny_avatar, yaw)) for yaw in (0.0, 0.0, 25.0))
+    assert front is not None and turned is not None and front.blendshapes.shape == (52,)
+    assert mean_abs_distance(front.blendshapes, again.blendshapes) == 0.0
+    assert mean_abs_distance(front.pose, again.pose) == 0.0
+    assert abs(front.pose[0] - turned.pose[0]) > np.deg2rad(8)  # the yaw estimate follows the camera
+
+
+def test_a_picture_without_a_face_is_a_miss_not_a_zero(models, photo):
+    blank = np.full((200, 200, 3), 255, dtype=np.uint8)
+    table = read_faces({"blank": blank, "photo": photo}, models)
+    by_key = table.set_index("key")
+    assert not by_key.loc["blank", "face_found"] and by_key.loc["blank", "identity"] is None
+    assert not by_key.loc["blank", "landmarks_found"] and by_key.loc["blank", "blendshapes"] is None
+    assert by_key.loc["photo", "face_found"] and len(by_key.loc["photo", "identity"]) == 128
+    assert np.isnan(identity_similarity(None, np.ones(128)))
+    assert all(len(f) == 2048 for f in table["inception"])  # realism features exist for every picture
+
+
+def test_inception_features_put_identical_renders_at_zero_distance(models, tiny_avatar):
+    frames = [_avatar_render(tiny_avatar, yaw, t) for yaw in (0.0, 20.0) for t in (0, 3)]
+    feats = models.inception.features(frames)
+    assert feats.shape == (4, 2048)
+    assert frechet_distance(feats, feats) == pytest.approx(0.0, abs=1e-6)
+    rng = np.random.default_rng(0)
+    noisy = models.inception.features([np.clip(f + rng.normal(0, 40, f.shape), 0, 255).astype(np.uint8) for f in frames])
+    assert frechet_distance(feats, noisy) > 1.0
+
+
+def test_a_missing_arcface_file_is_a_clear_error():
+    with pytest.raises(FileNotFoundError, match="arcface_onnx"):
+        FaceModels.load({"arcface_onnx": "/nonexistent/w600k_r50.onnx"})
