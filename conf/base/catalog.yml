@@ -219,3 +219,10 @@ evaluation_table_md:
 evaluation_metrics:
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: evaluate
+
+evaluation_sheet:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  artifact_path: evaluation
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/evaluation/originals_and_edits.png

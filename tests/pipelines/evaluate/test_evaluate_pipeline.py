@@ -7,6 +7,7 @@ import json
 import pytest
 from kedro.io.core import Version
 from kedro_datasets.pandas import ParquetDataset
+from PIL import Image
 
 from tests.pipelines.conftest import latest_run, tracking_client
 
@@ -43,7 +44,11 @@ def test_evaluate_writes_table1_and_brackets_transfers_between_control_and_refer
     run = latest_run(client, "evaluate")
     assert run.data.metrics["evaluate.control.id_mean"] == 1.0
     assert run.data.metrics["evaluate.global_avg.id_mean"] == overall["id_mean"]
-    assert "evaluation/table1.md" in [a.path for a in tracking_client().list_artifacts(run.info.run_id, "evaluation")]
+    artifacts = [a.path for a in client.list_artifacts(run.info.run_id, "evaluation")]
+    assert "evaluation/table1.md" in artifacts and "evaluation/originals_and_edits.png" in artifacts
+    with Image.open(report / "originals_and_edits.png") as sheet:
+        assert sheet.width > 2 * 128  # original and edited side by side
+
 
 
 def test_an_unknown_profile_is_a_clear_error(project, run_pipeline):

@@ -9,11 +9,12 @@ import numpy as np
 import pandas as pd
 from PIL import Image as PILImage
 
-from faceparts_pipeline.evaluate.protocol import plan_pairs, resolve_settings
+from faceparts_pipeline.evaluate.protocol import TRANSFER, plan_pairs, resolve_settings
 from faceparts_pipeline.evaluate.readings import FaceModels, read_faces
 from faceparts_pipeline.evaluate.render_set import render_evaluation_set
 from faceparts_pipeline.evaluate.report import OVERALL, frame_scores, table1, table1_markdown
 from faceparts_pipeline.pipelines.swap.nodes import unpack_avatars
+from faceparts_pipeline.render.pictures import contact_sheet
 
 log = logging.getLogger(__name__)
 REPORT_PATH = "data/08_reporting/evaluation/table1.md"
@@ -87,3 +88,32 @@ def report_evaluation(
         overall["id_mean"], overall["aed_mean"], overall["apd_mean"], overall["fid"], overall["pairs"], REPORT_PATH,
     )  # fmt: skip
     return table, markdown, metrics
+
+
+def draw_evaluation(plan: list[dict[str, Any]], renders: dict[str, Any], frames: pd.DataFrame) -> PILImage.Image:
+    """Original and edited renders of the first pair of every class at every view, with the pair's mean ID."""
+    first: dict[str, dict[str, Any]] = {}
+    for pair in plan:
+        if pair["kind"] == TRANSFER:
+            first.setdefault(pair["class"], pair)
+    first = list(first.values())
+    if not first:
+        raise ValueError("evaluate: no transfer pair to draw")
+    frame_names = sorted({k.rsplit("/", 1)[1] for k in renders if k.startswith(f"original/{first[0]['target']}/")})
+    middle = frame_names[len(frame_names) // 2].split("_", 1)[0]  # a mid-sequence timestep, every view
+    shown = [f for f in frame_names if f.startswith(middle + "_")]
+    ids = frames.groupby("pair")["id"].mean()
+    grid, labels = [], []
+    for pair in first:
+        row = []
+        for f in shown:
+            row.append(np.asarray(_load(renders[f"original/{pair['target']}/{f}"]).convert("RGB")))
+            row.append(np.asarray(_load(renders[f"edited/{pair['name']}/{f}"]).convert("RGB")))
+        grid.append(row)
+        labels.append(f"{pair['class']}: {pair['source']} -> {pair['target']}, ID {ids.get(pair['name'], float('nan')):.2f}")
+    columns = [c for f in shown for c in (f"{f.split('_', 1)[1]} original", "edited")]
+    return contact_sheet(grid, labels, columns, f"evaluate: one pair per class at {middle} (mean ID over its frames)")
+
+
+def _load(value: Any) -> PILImage.Image:
+    return value() if callable(value) else value

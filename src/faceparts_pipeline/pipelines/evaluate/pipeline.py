@@ -48,5 +48,11 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                 ["evaluation_table", "evaluation_table_md", "evaluation_metrics"],
                 name="report_table1",
             ),
+            node(
+                nodes.draw_evaluation,
+                ["evaluation_plan", "evaluation_renders", "evaluation_frames"],
+                "evaluation_sheet",
+                name="draw_evaluation",
+            ),
         ]
     )
