@@ -50,7 +50,6 @@ def test_evaluate_writes_table1_and_brackets_transfers_between_control_and_refer
         assert sheet.width > 2 * 128  # original and edited side by side
 
 
-
 def test_an_unknown_profile_is_a_clear_error(project, run_pipeline):
     run_pipeline("synthesize")
     run_pipeline("segment")
