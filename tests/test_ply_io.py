@@ -161,3 +161,25 @@ def test_missing_normals_default_to_zero():
         array = _drop(array, c)
     table = read_gaussian_ply(_ply_bytes(array), "a/b/point_cloud.ply")
     assert (table[gt.NORMAL].to_numpy() == 0).all()
+
+
+def test_unnormalised_quaternions_are_normalised_on_read_and_unit_ones_kept_exactly():
+    array = _base_array()
+    rot = np.stack([array[c] for c in gt.ROTATION], axis=1).astype(np.float64)
+    array["rot_0"][:3] *= np.float32(7.5)  # as GaussianAvatars writes them: any length
+    table = read_gaussian_ply(_ply_bytes(array), "a/b/point_cloud.ply")
+    quats = table[gt.ROTATION].to_numpy(np.float64)
+    np.testing.assert_allclose(np.linalg.norm(quats, axis=1), 1.0, atol=1e-6)
+    expected = rot[:3].copy()
+    expected[:, 0] *= 7.5
+    np.testing.assert_allclose(quats[:3], expected / np.linalg.norm(expected, axis=1, keepdims=True), atol=1e-6)
+    again = read_gaussian_ply(write_gaussian_ply(table), "a/b/point_cloud.ply")  # unit now: read back bit for bit
+    np.testing.assert_array_equal(again[gt.ROTATION].to_numpy().view(np.uint32), table[gt.ROTATION].to_numpy().view(np.uint32))
+
+
+@pytest.mark.parametrize("degree", [0, 1, 2, 3])
+def test_sh_degree_is_taken_from_the_file(degree):
+    data = write_gaussian_ply(random_table(20, degree, 10))
+    table = read_gaussian_ply(data, "a/b/point_cloud.ply")
+    assert table.attrs[gt.ATTR_SH_DEGREE] == degree
+    assert sum(c.startswith("f_rest_") for c in table.columns) == 3 * ((degree + 1) ** 2 - 1)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import logging
 import re
 from pathlib import Path
 
@@ -18,7 +19,9 @@ from plyfile import PlyData, PlyElement
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 
+log = logging.getLogger(__name__)
 BINDING_PROPERTY = "binding_0"
+QUATERNION_TOLERANCE = 1e-6  # |q| further than this from 1 is normalised on read (float32 eps ~ 1.2e-7)
 _MAX_EXACT_FLOAT_INT = 2**24  # float32 holds every integer below this exactly
 _REQUIRED = [*gt.POSITION, *gt.F_DC, gt.OPACITY, *gt.SCALE, *gt.ROTATION]
 _REST = re.compile(r"^f_rest_(\d+)$")
@@ -59,7 +62,7 @@ def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = N
             raise AvatarInputError(source, name, f"expected float32, found {values.dtype}")
         _check_finite(values, source, name)
         columns[name] = values.astype(np.float32, copy=False)
-    _check_quaternions(np.stack([columns[c] for c in gt.ROTATION], axis=1), source)
+    _normalise_quaternions(columns, source)
     if BINDING_PROPERTY in names:
         columns[gt.BINDING] = _binding(array[BINDING_PROPERTY], source)
     return gt.make_table(
@@ -100,8 +103,14 @@ def _check_finite(values: np.ndarray, source: str, name: str) -> None:
         )
 
 
-def _check_quaternions(quats: np.ndarray, source: str) -> None:
-    norms = np.linalg.norm(quats.astype(np.float64), axis=1)
+def _normalise_quaternions(columns: dict[str, np.ndarray], source: str) -> None:
+    """Unit rotations in place: real files store them unnormalised (3DGS normalises when rendering).
+
+    Quaternions already unit to float32 precision are left bit-for-bit, so a file this project
+    wrote reads back exactly; zero-length ones cannot be a rotation and are refused.
+    """
+    quats = np.stack([columns[c] for c in gt.ROTATION], axis=1).astype(np.float64)
+    norms = np.linalg.norm(quats, axis=1)
     zero = norms < 1e-12
     if zero.any():
         raise AvatarInputError(
@@ -109,6 +118,14 @@ def _check_quaternions(quats: np.ndarray, source: str) -> None:
             "rot_0..rot_3",
             f"expected non-zero quaternions, found {int(zero.sum())} of length 0 (first at vertex {int(np.argmax(zero))})",
         )
+    off = np.abs(norms - 1.0) > QUATERNION_TOLERANCE
+    if off.any():
+        unit = (quats[off] / norms[off, None]).astype(np.float32)
+        for i, name in enumerate(gt.ROTATION):
+            column = columns[name].copy()
+            column[off] = unit[:, i]
+            columns[name] = column
+        log.info("%s: normalised %d of %d rotation quaternions", source, int(off.sum()), len(norms))
 
 
 def _binding(values: np.ndarray, source: str) -> np.ndarray:
