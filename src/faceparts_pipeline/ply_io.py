@@ -143,3 +143,9 @@ def _binding(values: np.ndarray, source: str) -> np.ndarray:
             source, BINDING_PROPERTY, f"expected face indices in 0..2^24, found {as_int[first]} at vertex {first}"
         )
     return as_int.astype(np.int32)
+
+
+def read_binding_max(data: bytes, source: str | Path) -> int | None:
+    """The largest face index a PLY binds to (None for plain 3DGS): to tell whether the rig needs teeth."""
+    table = read_gaussian_ply(data, source)
+    return int(table[gt.BINDING].max()) if gt.BINDING in table.columns and len(table) else None

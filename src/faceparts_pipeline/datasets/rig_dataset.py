@@ -1,12 +1,33 @@
-"""``RigDataset``: a rig archive (``rig.npz``) as a :class:`faceparts_pipeline.rig.Rig`."""
+"""``RigDataset``: an avatar's rig — ``rig.npz``, or FLAME from ``flame_param.npz`` — as a :class:`Rig`.
+
+Loading looks next to ``filepath`` in this order: ``rig.npz`` itself; GaussianAvatars'
+``flame_param.npz`` posed with the user's FLAME model file (``flame_model``, from
+``conf/local/globals.yml``; with ``FLAME_masks.pkl`` for named regions and GaussianAvatars' teeth
+when the avatar needs them); and for a plain 3DGS ``point_cloud.ply`` (no ``binding_0``), ``None``.
+"""
 
 from __future__ import annotations
 
+import logging
+from pathlib import PurePosixPath
+from typing import Any
+
+from kedro.io.core import get_filepath_str
+
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
+from faceparts_pipeline.errors import AvatarInputError
+from faceparts_pipeline.flame.model_file import load_flame_masks, load_flame_model
+from faceparts_pipeline.flame.params import read_flame_params
+from faceparts_pipeline.flame.rig import flame_rig, model_for_binding
+from faceparts_pipeline.flame.teeth import NUM_TEETH_VERTICES, add_teeth
+from faceparts_pipeline.ply_io import read_binding_max
 from faceparts_pipeline.rig import Rig, rig_from_bytes, rig_to_bytes
 
+log = logging.getLogger(__name__)
+FLAME_PARAMS, POINT_CLOUD = "flame_param.npz", "point_cloud.ply"
 
-class RigDataset(BinaryFileDataset[Rig]):
+
+class RigDataset(BinaryFileDataset[Rig | None]):
     """Loads and saves a :class:`Rig` (faces, vertices per timestep, named regions).
 
     Example catalog entry::
@@ -14,10 +35,74 @@ class RigDataset(BinaryFileDataset[Rig]):
         "{avatar}.rig":
           type: faceparts_pipeline.datasets.RigDataset
           filepath: data/01_raw/avatars/{avatar}/rig.npz
+          flame_model: ${globals:flame.model,null}   # FLAME 2020 generic_model.pkl or flame2023.pkl
+          flame_masks: ${globals:flame.masks,null}   # FLAME_masks.pkl (optional)
     """
+
+    def __init__(self, *, flame_model: str | None = None, flame_masks: str | None = None, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._flame_model, self._flame_masks = flame_model, flame_masks
 
     def _decode(self, data: bytes, source: str) -> Rig:
         return rig_from_bytes(data, source)
 
     def _encode(self, data: Rig) -> bytes:
         return rig_to_bytes(data)
+
+    def load(self) -> Rig | None:
+        if self._version is not None or self._fs.exists(get_filepath_str(self._filepath, self._protocol)):
+            return super().load()
+        folder = self._filepath.parent
+        params_path = get_filepath_str(folder / FLAME_PARAMS, self._protocol)
+        if self._fs.exists(params_path):
+            return self._load_flame(params_path, folder)
+        ply = get_filepath_str(folder / POINT_CLOUD, self._protocol)
+        if self._fs.exists(ply) and read_binding_max(self._read(ply), ply) is None:
+            log.info("%s: plain 3DGS (no binding_0), so no rig", ply)
+            return None
+        raise AvatarInputError(
+            get_filepath_str(self._filepath, self._protocol),
+            None,
+            f"a rig: rig.npz, or GaussianAvatars' {FLAME_PARAMS} beside it (plain 3DGS, without binding_0, needs none)",
+        )
+
+    def _read(self, path: str) -> bytes:
+        with self._fs.open(path, mode="rb") as handle:
+            return handle.read()
+
+    def _load_flame(self, params_path: str, folder: PurePosixPath) -> Rig:
+        if not self._flame_model:
+            raise AvatarInputError(
+                params_path,
+                None,
+                "a FLAME model file to pose it with: put FLAME 2020 generic_model.pkl (or flame2023.pkl) somewhere "
+                "outside the repository and set `flame: {model: /path/to/it}` in conf/local/globals.yml",
+            )
+        model = load_flame_model(self._read(self._flame_model), self._flame_model)
+        counts = (model.num_vertices, model.num_vertices + NUM_TEETH_VERTICES)
+        params = read_flame_params(self._read(params_path), params_path, counts, model.num_shape)
+        if params.offset_vertices == counts[1]:
+            model = add_teeth(model)
+        ply = get_filepath_str(folder / POINT_CLOUD, self._protocol)
+        if self._fs.exists(ply):
+            binding = read_binding_max(self._read(ply), ply)
+            if binding is not None:
+                model = model_for_binding(model, binding, ply)
+        if params.offset_vertices not in (None, model.num_vertices):
+            raise AvatarInputError(
+                params_path, "static_offset", f"expected {model.num_vertices} vertices, found {params.offset_vertices}"
+            )
+        masks = None
+        if self._flame_masks:
+            masks = load_flame_masks(self._read(self._flame_masks), self._flame_masks, model.num_vertices)
+        rig = flame_rig(model, params, masks, params_path)
+        teeth = " (with teeth)" * model.teeth
+        log.info("%s: FLAME rig, %d timesteps, %d faces%s", params_path, rig.num_timesteps, rig.num_faces, teeth)
+        return rig
+
+    def _exists(self) -> bool:
+        folder = self._filepath.parent
+        return super()._exists() or self._fs.exists(get_filepath_str(folder / FLAME_PARAMS, self._protocol))
+
+    def _describe(self) -> dict[str, Any]:
+        return {**super()._describe(), "flame_model": self._flame_model, "flame_masks": self._flame_masks}
