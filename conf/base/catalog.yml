@@ -5,9 +5,11 @@
   type: faceparts_pipeline.datasets.AvatarPLYDataset
   filepath: data/01_raw/avatars/{avatar}/point_cloud.ply
 
-"{avatar}.rig":
+"{avatar}.rig":  # rig.npz, else flame_param.npz posed with your FLAME model, else none (plain 3DGS)
   type: faceparts_pipeline.datasets.RigDataset
   filepath: data/01_raw/avatars/{avatar}/rig.npz
+  flame_model: ${globals:flame.model}
+  flame_masks: ${globals:flame.masks}
 
 "{avatar}.ground_truth":
   type: pandas.ParquetDataset

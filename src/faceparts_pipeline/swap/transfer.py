@@ -29,8 +29,16 @@ class TransferResult:
     transferred: np.ndarray  # row indices of the transferred Gaussians in ``merged``
 
 
-def check_topology(source: Rig, target: Rig, source_id: str, target_id: str) -> None:
-    """Refuse avatars whose meshes differ: a binding only means something on the same faces."""
+def check_topology(source: Rig | None, target: Rig | None, source_id: str, target_id: str) -> None:
+    """Refuse plain 3DGS avatars and avatars whose meshes differ: a binding only means something on the same faces."""
+    for avatar, rig in ((source_id, source), (target_id, target)):
+        if rig is None:
+            raise AvatarInputError(
+                avatar,
+                "binding_0",
+                "a rigged avatar (GaussianAvatars point_cloud.ply with binding_0 and its rig): "
+                "a plain 3DGS capture can be segmented but not transplanted to or from",
+            )
     if source.faces.shape != target.faces.shape or not np.array_equal(source.faces, target.faces):
         raise AvatarInputError(
             f"{source_id} -> {target_id}",

@@ -26,8 +26,13 @@ log = logging.getLogger(__name__)
 INPUT_COLUMNS = ["u", "v", "w"]
 
 
-def globalize_avatar(gaussians: pd.DataFrame, rig: Rig, params: dict[str, Any]) -> pd.DataFrame:
-    """Gaussians in world space at ``params['timestep']`` (null: the rig's neutral timestep)."""
+def globalize_avatar(gaussians: pd.DataFrame, rig: Rig | None, params: dict[str, Any]) -> pd.DataFrame:
+    """Gaussians in world space at ``params['timestep']`` (null: the rig's neutral timestep).
+
+    A plain 3DGS capture (no binding, no rig) is already global: it passes through unchanged.
+    """
+    if rig is None:
+        return globalize(gaussians, None, 0)
     timestep = params.get("timestep")
     timestep = rig.neutral_timestep if timestep is None else int(timestep)
     if not 0 <= timestep < rig.num_timesteps:
@@ -155,7 +160,7 @@ def segment_metrics(
 
 
 def draw_segments(
-    gaussians: pd.DataFrame, rig: Rig, clusters: pd.DataFrame, segments: pd.DataFrame, params: dict[str, Any]
+    gaussians: pd.DataFrame, rig: Rig | None, clusters: pd.DataFrame, segments: pd.DataFrame, params: dict[str, Any]
 ) -> PILImage.Image:
     """Contact sheet: the avatar, its Gaussians by bottleneck channel, and by segment (noise grey)."""
     avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
@@ -171,7 +176,7 @@ def draw_segments(
         segment_rgb[keys == row.segment_id] = seg_palette[i]
         if i < 20:
             legend[f"{row.segment_id} {row.name}"] = seg_palette[i]
-    t = rig.neutral_timestep
+    t = 0 if rig is None else rig.neutral_timestep
     rows = [
         render_grid(lambda _: avatar_splats(gaussians, rig, t), [t], list(cameras.values()), desc=f"{avatar} look")[0],
         render_grid(
