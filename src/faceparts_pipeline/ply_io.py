@@ -33,7 +33,7 @@ def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = N
     try:
         ply = PlyData.read(io.BytesIO(data))
     except Exception as exc:  # plyfile raises several types for malformed or truncated files
-        raise AvatarInputError(source, None, f"expected a readable binary PLY file ({type(exc).__name__}: {exc})") from exc
+        raise AvatarInputError(source, _failed_field(exc), f"expected a readable PLY file ({type(exc).__name__}: {exc})") from exc
     try:
         vertex = ply["vertex"]
     except KeyError as exc:
@@ -93,6 +93,16 @@ def write_gaussian_ply(table: pd.DataFrame) -> bytes:
     buffer = io.BytesIO()
     PlyData([PlyElement.describe(out, "vertex")], text=False, byte_order="<").write(buffer)
     return buffer.getvalue()
+
+
+def _failed_field(exc: Exception) -> str:
+    """The part of the PLY that plyfile could not read: a property, the vertex element, or the header."""
+    prop, element = getattr(exc, "prop", None), getattr(exc, "element", None)
+    if prop is not None:
+        return getattr(prop, "name", str(prop))
+    if element is not None:
+        return getattr(element, "name", str(element))
+    return "header"
 
 
 def _check_finite(values: np.ndarray, source: str, name: str) -> None:

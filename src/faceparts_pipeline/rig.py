@@ -101,7 +101,7 @@ def rig_from_bytes(data: bytes, source: str | Path) -> Rig:
         archive = np.load(io.BytesIO(data), allow_pickle=False)
         arrays = {k: archive[k] for k in archive.files}
     except Exception as exc:  # zipfile / numpy raise many types on corrupt archives
-        raise AvatarInputError(source, None, f"expected a readable .npz rig archive ({type(exc).__name__}: {exc})") from exc
+        raise AvatarInputError(source, "archive", f"expected a readable .npz rig archive ({type(exc).__name__}: {exc})") from exc
     for key in ("faces", "vertices"):
         if key not in arrays:
             raise AvatarInputError(source, key, "missing array (a rig needs 'faces' and 'vertices')")

@@ -83,9 +83,9 @@ def load_flame_model(data: bytes, source: str | Path) -> FlameModel:
     try:
         raw = _FlameUnpickler(io.BytesIO(data), encoding="latin1").load()
     except Exception as exc:
-        raise AvatarInputError(source, None, f"expected a FLAME model pickle ({type(exc).__name__}: {exc})") from exc
+        raise AvatarInputError(source, "pickle", f"expected a FLAME model pickle ({type(exc).__name__}: {exc})") from exc
     if not isinstance(raw, dict):
-        raise AvatarInputError(source, None, f"expected a dict of arrays, found {type(raw).__name__}")
+        raise AvatarInputError(source, "pickle", f"expected a dict of arrays, found {type(raw).__name__}")
     for key in REQUIRED_KEYS:
         if key not in raw:
             raise AvatarInputError(source, key, f"missing key; a FLAME model has {list(REQUIRED_KEYS)}")
@@ -137,9 +137,9 @@ def load_flame_masks(data: bytes, source: str | Path, num_vertices: int) -> dict
     try:
         raw = _FlameUnpickler(io.BytesIO(data), encoding="latin1").load()
     except Exception as exc:
-        raise AvatarInputError(source, None, f"expected a FLAME masks pickle ({type(exc).__name__}: {exc})") from exc
+        raise AvatarInputError(source, "pickle", f"expected a FLAME masks pickle ({type(exc).__name__}: {exc})") from exc
     if not isinstance(raw, dict):
-        raise AvatarInputError(source, None, f"expected a dict of vertex-id arrays, found {type(raw).__name__}")
+        raise AvatarInputError(source, "pickle", f"expected a dict of vertex-id arrays, found {type(raw).__name__}")
     masks = {}
     for name, value in raw.items():
         ids = as_array(value, source, str(name)).astype(np.int64).reshape(-1)

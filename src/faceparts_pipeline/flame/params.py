@@ -52,7 +52,7 @@ def read_flame_params(data: bytes, source: str | Path, vertex_counts: tuple[int,
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             raw = {k: npz[k] for k in npz.files}
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        raise AvatarInputError(source, None, f"expected a readable .npz file ({type(exc).__name__}: {exc})") from exc
+        raise AvatarInputError(source, "archive", f"expected a readable .npz file ({type(exc).__name__}: {exc})") from exc
     for key in ("shape", *PER_TIMESTEP):
         if key not in raw:
             raise AvatarInputError(source, key, f"missing array; flame_param.npz has shape, {', '.join(PER_TIMESTEP)}")
