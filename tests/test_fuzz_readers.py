@@ -168,3 +168,24 @@ def test_bindings_are_checked_against_the_rig(binding):
         assert exc.field == "binding_0" and "0..5" in str(exc)
     else:
         assert all(0 <= b < 6 for b in binding)
+
+
+def _compressed() -> bytes:
+    from tests.test_splat_formats import _encode_compressed, _plain  # noqa: PLC0415 - test helpers
+
+    return _encode_compressed(_plain(300, 1), 1)
+
+
+VALID_COMPRESSED = _compressed()
+
+
+@FUZZ
+@given(
+    cut=st.integers(1, len(VALID_COMPRESSED)), flips=st.lists(st.tuples(st.integers(0, 2000), st.integers(0, 255)), max_size=6)
+)
+def test_truncated_or_corrupted_compressed_ply(cut, flips):
+    data = bytearray(VALID_COMPRESSED[:cut])
+    for pos, value in flips:
+        if pos < len(data):
+            data[pos] = value
+    _check(read_gaussian_ply, bytes(data), SOURCE)

@@ -18,6 +18,7 @@ from plyfile import PlyData, PlyElement
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
+from faceparts_pipeline.splat_formats import is_compressed_ply, read_compressed_ply
 
 log = logging.getLogger(__name__)
 BINDING_PROPERTY = "binding_0"
@@ -34,6 +35,8 @@ def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = N
         ply = PlyData.read(io.BytesIO(data))
     except Exception as exc:  # plyfile raises several types for malformed or truncated files
         raise AvatarInputError(source, _failed_field(exc), f"expected a readable PLY file ({type(exc).__name__}: {exc})") from exc
+    if is_compressed_ply(ply):  # SuperSplat / PlayCanvas compressed PLY: decoded to the same table
+        return read_compressed_ply(ply, data, source, avatar_id)
     try:
         vertex = ply["vertex"]
     except KeyError as exc:
