@@ -197,9 +197,12 @@ evaluation_readings:  # one row per render: identity, blendshapes, pose, Incepti
   filepath: data/07_model_output/evaluation/readings.parquet
   versioned: true
 
-evaluation_models:
-  type: json.JSONDataset
-  filepath: data/08_reporting/evaluation/models.json
+evaluation_models:  # which model produced which metric (they are not the paper's)
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  artifact_path: evaluation
+  dataset:
+    type: json.JSONDataset
+    filepath: data/08_reporting/evaluation/models.json
 
 evaluation_frames:  # one row per (pair, timestep, view): ID, AED, APD and what was detected
   type: pandas.ParquetDataset

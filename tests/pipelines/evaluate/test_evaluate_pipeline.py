@@ -45,7 +45,7 @@ def test_evaluate_writes_table1_and_brackets_transfers_between_control_and_refer
     assert run.data.metrics["evaluate.control.id_mean"] == 1.0
     assert run.data.metrics["evaluate.global_avg.id_mean"] == overall["id_mean"]
     artifacts = [a.path for a in client.list_artifacts(run.info.run_id, "evaluation")]
-    assert "evaluation/table1.md" in artifacts and "evaluation/originals_and_edits.png" in artifacts
+    assert {"evaluation/table1.md", "evaluation/originals_and_edits.png", "evaluation/models.json"} <= set(artifacts)
     with Image.open(report / "originals_and_edits.png") as sheet:
         assert sheet.width > 2 * 128  # original and edited side by side
 
