@@ -6,7 +6,10 @@ The baseline is a faithful re-implementation of nerfstudio's
 ``HashEncoding(implementation="torch").pytorch_fwd`` (nerfstudio/field_components/encodings.py):
 per call it scales, floors/ceils, hashes the 8 corners and lerps, all in torch, with autograd
 doing the backward. Ours computes corners and weights once per avatar (timed separately, it is
-not part of a training step). Also times one training epoch of the default disentangler.
+not part of a training step). Forward+backward is the encoding's forward, then its backward of a
+fixed upstream gradient (what the MLP sends back in training); the same step with a toy
+``square().sum()`` loss, whose ~10 ms cost both sides pay alike, is printed too. Also times one
+training epoch of the default disentangler.
 Last line: ``speedup: <forward+backward ratio>``.
 """
 
@@ -106,9 +109,18 @@ def main() -> None:
     differing = [i for i, d in enumerate(per_level.tolist()) if d > 1e-9]
     diff = per_level[[i for i in range(config.num_levels) if i not in differing]].max().item()
 
+    upstream = torch.randn(n, config.output_dim, generator=torch.Generator().manual_seed(0))
+
     def fwd_bwd(module, *args):
-        def step():
+        def step():  # the encoding's own forward and backward, given the gradient the MLP would send back
             module.zero_grad(set_to_none=False)  # as in training: gradients accumulate into kept buffers
+            module(*args).backward(upstream)
+
+        return step
+
+    def fwd_bwd_loss(module, *args):
+        def step():  # the same with a toy loss in the step (identical extra cost on both sides)
+            module.zero_grad(set_to_none=False)
             module(*args).square().sum().backward()
 
         return step
@@ -116,6 +128,7 @@ def main() -> None:
     with torch.no_grad():
         t_fwd = (_median(lambda: theirs(x)), _median(lambda: ours(lookup, ids)))
     t_both = (_median(fwd_bwd(theirs, x)), _median(fwd_bwd(ours, lookup, ids)))
+    t_loss = (_median(fwd_bwd_loss(theirs, x)), _median(fwd_bwd_loss(ours, lookup, ids)))
     print(
         f"{n} points, L={config.num_levels} F={config.features_per_level} T=2^{config.log2_table_size}, "
         f"{torch.get_num_threads()} threads, median of {RUNS}; max |ours - nerfstudio| = {diff:.1e} on levels with the "
@@ -124,6 +137,7 @@ def main() -> None:
     print(f"{'':28} {'nerfstudio torch':>16} {'ours':>8} {'ratio':>7}")
     print(f"{'forward (s)':28} {t_fwd[0]:>16.3f} {t_fwd[1]:>8.3f} {t_fwd[0] / t_fwd[1]:>6.1f}x")
     print(f"{'forward+backward (s)':28} {t_both[0]:>16.3f} {t_both[1]:>8.3f} {t_both[0] / t_both[1]:>6.1f}x")
+    print(f"{'  with a square().sum() loss':28} {t_loss[0]:>16.3f} {t_loss[1]:>8.3f} {t_loss[0] / t_loss[1]:>6.1f}x")
     print(f"one-off lookup for the avatar: {lookup_s:.2f} s")
     targets = gaussian_features(world)
     result = train_disentangler(points, targets, DisentanglerConfig(), TrainingConfig(epochs=6), progress=False)

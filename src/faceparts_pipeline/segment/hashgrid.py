@@ -136,9 +136,23 @@ class _Encode(torch.autograd.Function):
         if table.grad is None:
             table.grad = torch.zeros_like(table)
         levels, features = ctx.lookup.index.shape[0], table.shape[1]
-        level_major = grad_out.reshape(-1, levels, features).permute(1, 0, 2).contiguous()
+        level_major = _scratch(table, (levels, grad_out.shape[0], features))
+        level_major.copy_(grad_out.reshape(-1, levels, features).transpose(0, 1))
         _backward(ctx.lookup.index, ctx.lookup.weight, ctx.ids.numpy(), level_major.numpy(), table.grad.numpy())
         return None, None, None
+
+
+_SCRATCH: dict[tuple, torch.Tensor] = {}
+
+
+def _scratch(table: torch.Tensor, shape: tuple[int, ...]) -> torch.Tensor:
+    """A reused buffer for the level-major gradient: a fresh 10+ MB tensor per step costs more in page
+    faults than the copy into it. Backward passes run one at a time, so one buffer per shape suffices."""
+    key = (id(table), shape)
+    if key not in _SCRATCH:
+        _SCRATCH.clear()  # keep only the current shape (batch sizes change at the end of an epoch)
+        _SCRATCH[key] = torch.empty(shape, dtype=torch.float32)
+    return _SCRATCH[key]
 
 
 def _torch_encode(table: torch.Tensor, lookup: HashLookup, ids: torch.Tensor) -> torch.Tensor:
