@@ -9,6 +9,9 @@ the Parquet metadata.
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pyarrow as pa
@@ -149,3 +152,17 @@ def rgb_from_dc(f_dc: np.ndarray) -> np.ndarray:
 def dc_from_rgb(rgb: np.ndarray) -> np.ndarray:
     """Inverse of :func:`rgb_from_dc`."""
     return (np.asarray(rgb) - 0.5) / SH_C0
+
+
+def table_from_file(
+    columns: dict[str, np.ndarray], data: bytes, source: str, avatar_id: str | None, sh_degree: int
+) -> pd.DataFrame:
+    """A table read from a file: the avatar id defaults to the file's folder, the file's checksum is kept."""
+    return make_table(
+        columns,
+        avatar_id=avatar_id or Path(source).parent.name,
+        sh_degree=sh_degree,
+        source_sha256=hashlib.sha256(data).hexdigest(),
+        source_file=source,
+        frame="local" if BINDING in columns else "global",
+    )

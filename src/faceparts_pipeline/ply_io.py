@@ -6,7 +6,6 @@ must (DESIGN section 2) and names the file and property when it does not.
 
 from __future__ import annotations
 
-import hashlib
 import io
 import logging
 import re
@@ -68,14 +67,7 @@ def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = N
     _normalise_quaternions(columns, source)
     if BINDING_PROPERTY in names:
         columns[gt.BINDING] = _binding(array[BINDING_PROPERTY], source)
-    return gt.make_table(
-        columns,
-        avatar_id=avatar_id or Path(source).parent.name,
-        sh_degree=degree,
-        source_sha256=hashlib.sha256(data).hexdigest(),
-        source_file=source,
-        frame="local" if gt.BINDING in columns else "global",
-    )
+    return gt.table_from_file(columns, data, source, avatar_id, degree)
 
 
 def write_gaussian_ply(table: pd.DataFrame) -> bytes:

@@ -7,7 +7,6 @@ formats' definitions (antimatter15/splat's converter, PlayCanvas splat-transform
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -37,14 +36,7 @@ def _table(columns: dict[str, np.ndarray], data: bytes, source: str, avatar_id: 
         values = columns[name] = np.asarray(columns[name], dtype=np.float32)
         if not np.isfinite(values).all():
             raise AvatarInputError(source, name, "expected finite values after decoding")
-    return gt.make_table(
-        columns,
-        avatar_id=avatar_id or Path(source).parent.name,
-        sh_degree=degree,
-        source_sha256=hashlib.sha256(data).hexdigest(),
-        source_file=source,
-        frame="global",
-    )
+    return gt.table_from_file(columns, data, source, avatar_id, degree)
 
 
 def read_splat(data: bytes, source: str | Path, avatar_id: str | None = None) -> pd.DataFrame:

@@ -38,6 +38,17 @@ class _FlameUnpickler(pickle.Unpickler):
         return super().find_class(module, name)
 
 
+def _unpickle_dict(data: bytes, source: str, what: str) -> dict:
+    """The dict inside a (Python 2, latin-1) pickle, chumpy classes standing in."""
+    try:
+        raw = _FlameUnpickler(io.BytesIO(data), encoding="latin1").load()
+    except Exception as exc:  # pickle raises many types on corrupt input
+        raise AvatarInputError(source, "pickle", f"expected {what} ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(raw, dict):
+        raise AvatarInputError(source, "pickle", f"expected {what} holding a dict, found {type(raw).__name__}")
+    return raw
+
+
 def as_array(value: Any, source: str, key: str) -> np.ndarray:
     """A dense float64/int array from an ndarray, a scipy sparse matrix or a chumpy stand-in."""
     if isinstance(value, ChumpyStandIn):
@@ -80,12 +91,7 @@ class FlameModel:
 def load_flame_model(data: bytes, source: str | Path) -> FlameModel:
     """Parse FLAME model pickle bytes; every missing key or wrong shape names the file and the key."""
     source = str(source)
-    try:
-        raw = _FlameUnpickler(io.BytesIO(data), encoding="latin1").load()
-    except Exception as exc:
-        raise AvatarInputError(source, "pickle", f"expected a FLAME model pickle ({type(exc).__name__}: {exc})") from exc
-    if not isinstance(raw, dict):
-        raise AvatarInputError(source, "pickle", f"expected a dict of arrays, found {type(raw).__name__}")
+    raw = _unpickle_dict(data, source, "a FLAME model pickle")
     for key in REQUIRED_KEYS:
         if key not in raw:
             raise AvatarInputError(source, key, f"missing key; a FLAME model has {list(REQUIRED_KEYS)}")
@@ -134,12 +140,7 @@ def load_flame_model(data: bytes, source: str | Path) -> FlameModel:
 def load_flame_masks(data: bytes, source: str | Path, num_vertices: int) -> dict[str, np.ndarray]:
     """``FLAME_masks.pkl``: region name -> vertex ids (face, neck, scalp, lips, left_eyeball, ...)."""
     source = str(source)
-    try:
-        raw = _FlameUnpickler(io.BytesIO(data), encoding="latin1").load()
-    except Exception as exc:
-        raise AvatarInputError(source, "pickle", f"expected a FLAME masks pickle ({type(exc).__name__}: {exc})") from exc
-    if not isinstance(raw, dict):
-        raise AvatarInputError(source, "pickle", f"expected a dict of vertex-id arrays, found {type(raw).__name__}")
+    raw = _unpickle_dict(data, source, "a FLAME masks pickle")
     masks = {}
     for name, value in raw.items():
         ids = as_array(value, source, str(name)).astype(np.int64).reshape(-1)
