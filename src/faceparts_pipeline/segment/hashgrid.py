@@ -102,11 +102,12 @@ def _forward(index, weight, ids, table, out):
 
 
 @numba.njit(parallel=True, cache=True, fastmath=True)
-def _backward(index, weight, ids, grad_out, grad_table):
+def _backward(index, weight, ids, grad_out, grad_table, order):
     # grad_out is level-major (L, B, F) here, so each thread streams its level's gradients
     levels = index.shape[0]
     features = grad_table.shape[1]
-    for level in numba.prange(levels):  # each level writes only its own rows: no races
+    for i in numba.prange(levels):  # each level writes only its own rows: no races
+        level = order[i]
         for p in range(ids.shape[0]):
             q = ids[p]
             for c in range(8):
@@ -114,6 +115,16 @@ def _backward(index, weight, ids, grad_out, grad_table):
                 w = weight[level, q, c]
                 for f in range(features):
                     grad_table[row, f] += w * grad_out[level, p, f]
+
+
+@numba.njit(parallel=True, cache=True)
+def _to_level_major(grad_out, out):
+    # (B, L*F) -> (L, B, F), parallel over points (torch's strided copy_ takes twice as long)
+    levels, features = out.shape[0], out.shape[2]
+    for p in numba.prange(grad_out.shape[0]):
+        for level in range(levels):
+            for f in range(features):
+                out[level, p, f] = grad_out[p, level * features + f]
 
 
 class _Encode(torch.autograd.Function):
@@ -137,9 +148,17 @@ class _Encode(torch.autograd.Function):
             table.grad = torch.zeros_like(table)
         levels, features = ctx.lookup.index.shape[0], table.shape[1]
         level_major = _scratch(table, (levels, grad_out.shape[0], features))
-        level_major.copy_(grad_out.reshape(-1, levels, features).transpose(0, 1))
-        _backward(ctx.lookup.index, ctx.lookup.weight, ctx.ids.numpy(), level_major.numpy(), table.grad.numpy())
+        _to_level_major(grad_out.contiguous().numpy(), level_major.numpy())
+        order = _balanced_levels(levels, numba.get_num_threads())
+        _backward(ctx.lookup.index, ctx.lookup.weight, ctx.ids.numpy(), level_major.numpy(), table.grad.numpy(), order)
         return None, None, None
+
+
+def _balanced_levels(levels: int, threads: int) -> np.ndarray:
+    """Level order for the backward's prange: numba hands each thread a contiguous run of it, and fine
+    levels (cache-missing scatters) cost about twice the coarse ones, so each run takes every
+    ``threads``-th level instead of all the coarse or all the fine ones (measured: 30 -> 22 ms)."""
+    return np.concatenate([np.arange(t, levels, threads) for t in range(threads)]).astype(np.int64)
 
 
 _SCRATCH: dict[tuple, torch.Tensor] = {}
