@@ -28,7 +28,7 @@ from faceparts_pipeline.segment.hashgrid import HashGridConfig, HashGridEncoding
 from faceparts_pipeline.segment.model import DisentanglerConfig
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
-RUNS = 5
+RUNS = 7
 
 
 class NerfstudioTorchHashEncoding(torch.nn.Module):
@@ -79,14 +79,22 @@ class NerfstudioTorchHashEncoding(torch.nn.Module):
         return torch.flatten(encoded_value, start_dim=-2, end_dim=-1)
 
 
-def _median(fn) -> float:
-    fn()  # warm-up (numba compiles once; cached on disk)
-    times = []
-    for _ in range(RUNS):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def _timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def _compare(theirs, ours) -> tuple[float, float, float]:
+    """Median times of both and the median of per-round ratios; the two run alternately, so a burst of
+    noise on this shared 2-core machine lands on one round of both rather than on one side."""
+    theirs(), ours()  # warm-up (numba compiles once; cached on disk)
+    rounds = [(_timed(theirs), _timed(ours)) for _ in range(RUNS)]
+    return (
+        statistics.median(t for t, _ in rounds),
+        statistics.median(o for _, o in rounds),
+        statistics.median(t / o for t, o in rounds),
+    )
 
 
 def main() -> None:
@@ -126,18 +134,19 @@ def main() -> None:
         return step
 
     with torch.no_grad():
-        t_fwd = (_median(lambda: theirs(x)), _median(lambda: ours(lookup, ids)))
-    t_both = (_median(fwd_bwd(theirs, x)), _median(fwd_bwd(ours, lookup, ids)))
-    t_loss = (_median(fwd_bwd_loss(theirs, x)), _median(fwd_bwd_loss(ours, lookup, ids)))
+        t_fwd = _compare(lambda: theirs(x), lambda: ours(lookup, ids))
+    t_both = _compare(fwd_bwd(theirs, x), fwd_bwd(ours, lookup, ids))
+    t_loss = _compare(fwd_bwd_loss(theirs, x), fwd_bwd_loss(ours, lookup, ids))
     print(
         f"{n} points, L={config.num_levels} F={config.features_per_level} T=2^{config.log2_table_size}, "
-        f"{torch.get_num_threads()} threads, median of {RUNS}; max |ours - nerfstudio| = {diff:.1e} on levels with the "
-        f"same scaling (differ in float32 vs float64 scaling: levels {differing})"
+        f"{torch.get_num_threads()} threads, {RUNS} alternating rounds (medians); "
+        f"max |ours - nerfstudio| = {diff:.1e} on levels with the same scaling "
+        f"(differ in float32 vs float64 scaling: levels {differing})"
     )
     print(f"{'':28} {'nerfstudio torch':>16} {'ours':>8} {'ratio':>7}")
-    print(f"{'forward (s)':28} {t_fwd[0]:>16.3f} {t_fwd[1]:>8.3f} {t_fwd[0] / t_fwd[1]:>6.1f}x")
-    print(f"{'forward+backward (s)':28} {t_both[0]:>16.3f} {t_both[1]:>8.3f} {t_both[0] / t_both[1]:>6.1f}x")
-    print(f"{'  with a square().sum() loss':28} {t_loss[0]:>16.3f} {t_loss[1]:>8.3f} {t_loss[0] / t_loss[1]:>6.1f}x")
+    print(f"{'forward (s)':28} {t_fwd[0]:>16.3f} {t_fwd[1]:>8.3f} {t_fwd[2]:>6.1f}x")
+    print(f"{'forward+backward (s)':28} {t_both[0]:>16.3f} {t_both[1]:>8.3f} {t_both[2]:>6.1f}x")
+    print(f"{'  with a square().sum() loss':28} {t_loss[0]:>16.3f} {t_loss[1]:>8.3f} {t_loss[2]:>6.1f}x")
     print(f"one-off lookup for the avatar: {lookup_s:.2f} s")
     targets = gaussian_features(world)
     result = train_disentangler(points, targets, DisentanglerConfig(), TrainingConfig(epochs=6), progress=False)
@@ -145,7 +154,7 @@ def main() -> None:
         f"one training epoch over {n} Gaussians (default config, median of epochs 2-6): "
         f"{statistics.median(result.epoch_seconds[1:]):.2f} s"
     )
-    print(f"speedup: {t_both[0] / t_both[1]:.1f}")
+    print(f"speedup: {t_both[2]:.1f}")
 
 
 if __name__ == "__main__":
