@@ -3,6 +3,7 @@ file) and a plain 3DGS capture, configured by id, through the same segment and s
 
 from __future__ import annotations
 
+import json
 import pickle
 import shutil
 
@@ -56,3 +57,7 @@ def test_gaussianavatars_and_plain_3dgs_avatars_run_like_demo_avatars(project, r
     assert rig.num_timesteps == 4  # the target's FLAME sequence drives the edited avatar
     with pytest.raises(Exception, match="plain 3DGS"):
         run_pipeline("swap", swap={"source": "capture_00", "segments": ["hair"], "target": "ga_01"})
+    run_pipeline("evaluate", evaluate={"image_size": 128, "timesteps": 2, "views": {"front": [0.0, 0.0]}})
+    plan = json.loads((project / "data" / "08_reporting" / "evaluation" / "plan.json").read_text())
+    assert {p["target"] for p in plan} == {"ga_00", "ga_01"}  # the plain capture is left out, not a failure
+    assert (project / "data" / "08_reporting" / "evaluation" / "table1.md").exists()

@@ -20,10 +20,19 @@ log = logging.getLogger(__name__)
 REPORT_PATH = "data/08_reporting/evaluation/table1.md"
 
 
-def plan_evaluation(params: dict[str, Any], *segments: pd.DataFrame, avatar_ids: list[str]) -> list[dict[str, Any]]:
-    """Every chosen class segment onto every other avatar, plus control and reference pairs."""
+def plan_evaluation(params: dict[str, Any], *data: Any, avatar_ids: list[str]) -> list[dict[str, Any]]:
+    """Every chosen class segment onto every other rigged avatar, plus control and reference pairs.
+
+    ``data`` is every avatar's segments, then every avatar's rig; plain 3DGS captures (no rig) cannot
+    take or give a transplanted part, so they are left out of the protocol, and the log says so.
+    """
     settings = resolve_settings(params)
-    plan = plan_pairs(avatar_ids, dict(zip(avatar_ids, segments, strict=True)), settings)
+    segments, rigs = dict(zip(avatar_ids, data[: len(avatar_ids)], strict=True)), data[len(avatar_ids) :]
+    plain = [a for a, rig in zip(avatar_ids, rigs, strict=True) if rig is None]
+    if plain:
+        log.warning("evaluate: leaving out %s: plain 3DGS avatars (no rig) cannot take part in a transfer", plain)
+    rigged = [a for a in avatar_ids if a not in plain]
+    plan = plan_pairs(rigged, {a: segments[a] for a in rigged}, settings)
     kinds = pd.Series([p["kind"] for p in plan]).value_counts().to_dict()
     log.info("evaluate (%s profile): %s pairs over %s", settings["profile"], kinds, avatar_ids)
     return plan

@@ -20,7 +20,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
         [
             node(
                 _bind(nodes.plan_evaluation, avatar_ids),
-                ["params:evaluate", *[f"{a}.segments" for a in avatar_ids]],
+                ["params:evaluate", *[f"{a}.segments" for a in avatar_ids], *[f"{a}.rig" for a in avatar_ids]],
                 "evaluation_plan",
                 name="plan_evaluation",
             ),
