@@ -7,6 +7,7 @@ difference a face model sees comes from the transferred segment.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -33,47 +34,66 @@ def evaluation_timesteps(rig: Rig, count: int) -> list[int]:
     return spread_timesteps(rig.num_timesteps, count)
 
 
-def _render_avatar(
-    folder: str,
-    table: pd.DataFrame,
-    rig: Rig,
-    timesteps: list[int],
-    cameras: dict[str, Camera],
-    background: tuple[float, float, float],
-    out: dict[str, np.ndarray],
-    bar: tqdm,
-) -> None:
-    for t in timesteps:
-        splats = avatar_splats(table, rig, t)
-        for view, camera in cameras.items():
-            out[frame_key(folder, t, view)] = render(splats, camera, background).to_uint8()
-            bar.update()
+class _LazyFrames:
+    """Renders one frame per call, in whatever order the frames are asked for, keeping the last
+    avatar's splats (and the last merged avatar) so consecutive frames of one timestep share them."""
+
+    def __init__(self, build: Callable[[str], tuple[pd.DataFrame, Rig]], cameras: dict[str, Camera], background, total: int):
+        self._build, self._cameras, self._background = build, cameras, background
+        self._avatar_key: str | None = None
+        self._avatar: tuple[pd.DataFrame, Rig] | None = None
+        self._splats_key: tuple[str, int] | None = None
+        self._splats = None
+        self._total, self._bar = total, None
+
+    def frame(self, folder: str, timestep: int, view: str) -> np.ndarray:
+        if self._bar is None:
+            self._bar = tqdm(total=self._total, desc="evaluate: rendering", unit="frame")
+        if self._avatar_key != folder:
+            self._avatar_key, self._avatar = folder, self._build(folder)
+        if self._splats_key != (folder, timestep):
+            table, rig = self._avatar
+            self._splats_key, self._splats = (folder, timestep), avatar_splats(table, rig, timestep)
+        image = render(self._splats, self._cameras[view], self._background).to_uint8()
+        self._bar.update()
+        if self._bar.n >= self._total:
+            self._bar.close()
+        return image
 
 
 def render_evaluation_set(
     plan: list[dict[str, Any]], avatar: Callable[[str], dict[str, Any]], settings: dict[str, Any]
-) -> dict[str, np.ndarray]:
-    """RGB uint8 renders keyed ``original/<avatar>/t<t>_<view>`` and ``edited/<pair>/t<t>_<view>``.
+) -> dict[str, Callable[[], np.ndarray]]:
+    """RGB uint8 renders, each behind a loader, keyed ``original/<avatar>/t<t>_<view>`` and ``edited/<pair>/t<t>_<view>``.
 
     ``avatar(id)`` returns that avatar's ``point_cloud``, ``rig``, ``segments`` and ``segment_gaussians``.
-    Each original is rendered once however many pairs use it.
+    Frames are rendered when asked for (Kedro's lazy saving writes them one by one, so a paper-sized
+    set never sits in memory), and each original once however many pairs use it.
     """
     cameras = evaluation_cameras(settings)
     background = tuple(float(c) for c in settings["background"])
-    transfers = [p for p in plan if p["kind"] == TRANSFER]
+    pairs = {f"edited/{p['name']}": p for p in plan if p["kind"] == TRANSFER}
     originals = list(dict.fromkeys([a for p in plan for a in (p["source"], p["target"])]))
+    for pair in pairs.values():
+        check_topology(avatar(pair["source"])["rig"], avatar(pair["target"])["rig"], pair["source"], pair["target"])
+
+    def build(folder: str) -> tuple[pd.DataFrame, Rig]:
+        if folder.startswith("original/"):
+            data = avatar(folder.split("/", 1)[1])
+            return data["point_cloud"], data["rig"]
+        pair = pairs[folder]
+        src, tgt = avatar(pair["source"]), avatar(pair["target"])
+        segment = segments_table(src["segment_gaussians"], pair["segments"], pair["source"])
+        edited = merge_segment(tgt["point_cloud"], segment, settings["strategy"], int(settings["n"]), float(settings["o"]))
+        return edited.merged, tgt["rig"]
+
+    folders = {f"original/{a}": a for a in originals} | {folder: p["target"] for folder, p in pairs.items()}
     steps = {a: evaluation_timesteps(avatar(a)["rig"], int(settings["timesteps"])) for a in originals}
-    total = sum(len(steps[a]) for a in originals) + sum(len(steps[p["target"]]) for p in transfers)
-    out: dict[str, np.ndarray] = {}
-    with tqdm(total=total * len(cameras), desc="evaluate: rendering", unit="frame") as bar:
-        for a in originals:
-            data = avatar(a)
-            _render_avatar(f"original/{a}", data["point_cloud"], data["rig"], steps[a], cameras, background, out, bar)
-        for pair in transfers:
-            src, tgt = avatar(pair["source"]), avatar(pair["target"])
-            check_topology(src["rig"], tgt["rig"], pair["source"], pair["target"])
-            segment = segments_table(src["segment_gaussians"], pair["segments"], pair["source"])
-            edited = merge_segment(tgt["point_cloud"], segment, settings["strategy"], int(settings["n"]), float(settings["o"]))
-            folder = f"edited/{pair['name']}"
-            _render_avatar(folder, edited.merged, tgt["rig"], steps[pair["target"]], cameras, background, out, bar)
-    return out
+    keys = {
+        frame_key(folder, t, view): (folder, t, view)
+        for folder, owner in folders.items()
+        for t in steps[owner]
+        for view in cameras
+    }
+    frames = _LazyFrames(build, cameras, background, len(keys))
+    return {key: partial(frames.frame, *where) for key, where in keys.items()}

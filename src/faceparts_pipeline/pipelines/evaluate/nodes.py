@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -40,11 +42,15 @@ def plan_evaluation(params: dict[str, Any], *data: Any, avatar_ids: list[str]) -
 
 def render_evaluation(
     plan: list[dict[str, Any]], params: dict[str, Any], *data: Any, avatar_ids: list[str]
-) -> dict[str, PILImage.Image]:
+) -> dict[str, Callable[[], PILImage.Image]]:
     """Renders of originals (once each) and edited avatars at the protocol's timestamps and views."""
     avatars = unpack_avatars(avatar_ids, data)
-    images = render_evaluation_set(plan, avatars.__getitem__, resolve_settings(params))
-    return {key: PILImage.fromarray(rgb) for key, rgb in images.items()}
+    frames = render_evaluation_set(plan, avatars.__getitem__, resolve_settings(params))
+    return {key: partial(_as_image, frame) for key, frame in frames.items()}  # saved lazily, one by one
+
+
+def _as_image(frame: Callable[[], np.ndarray]) -> PILImage.Image:
+    return PILImage.fromarray(frame())
 
 
 def read_evaluation_faces(renders: dict[str, Any], params: dict[str, Any]) -> tuple[pd.DataFrame, dict[str, str]]:
