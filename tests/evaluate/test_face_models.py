@@ -7,6 +7,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pytest
+import torch
 from PIL import Image
 
 from faceparts_pipeline.evaluate.distribution import frechet_distance
@@ -79,3 +80,34 @@ def test_inception_features_put_identical_renders_at_zero_distance(models, tiny_
 def test_a_missing_arcface_file_is_a_clear_error():
     with pytest.raises(FileNotFoundError, match="arcface_onnx"):
         FaceModels.load({"arcface_onnx": "/nonexistent/w600k_r50.onnx"})
+
+
+class _TinyArcFace(torch.nn.Module):  # ArcFace's interface: (1, 3, 112, 112) in [-1, 1] -> 512-d
+    def __init__(self) -> None:
+        super().__init__()
+        self.conv = torch.nn.Conv2d(3, 8, 5, stride=4)
+        self.fc = torch.nn.Linear(8 * 27 * 27, 512)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.fc(torch.relu(self.conv(x)).flatten(1))
+
+
+def test_a_users_arcface_onnx_gets_aligned_rgb_crops_scaled_to_minus_one_one(tmp_path, photo):
+    torch.manual_seed(0)
+    net = _TinyArcFace().eval()
+    path = tmp_path / "w600k_tiny.onnx"
+    torch.onnx.export(
+        net, torch.zeros(1, 3, 112, 112), str(path), dynamo=False, input_names=["input.1"], output_names=["embedding"]
+    )
+    models = FaceModels.load({"arcface_onnx": str(path)})
+    try:
+        assert "ArcFace ONNX (w600k_tiny.onnx)" in models.names()["ID"]
+        embedding = models.identity.embed(photo)
+        assert embedding.shape == (512,) and identity_similarity(embedding, models.identity.embed(photo)) == pytest.approx(1.0)
+        crop = models.identity.aligned(photo, models.identity.detect(photo))[:, :, ::-1].astype(np.float32)  # BGR -> RGB
+        with torch.no_grad():
+            direct = net(torch.from_numpy(((crop - 127.5) / 127.5).transpose(2, 0, 1).copy())[None])[0].numpy()
+        np.testing.assert_allclose(embedding, direct / np.linalg.norm(direct), atol=1e-5)
+        assert models.identity.embed(np.full((200, 200, 3), 255, dtype=np.uint8)) is None
+    finally:
+        models.close()
