@@ -23,18 +23,27 @@ def _vector(value: Any) -> np.ndarray | None:
     return None if value is None or (isinstance(value, float) and np.isnan(value)) else np.asarray(value, dtype=np.float64)
 
 
-def _frames(readings: pd.DataFrame, folder: str) -> dict[str, pd.Series]:
-    prefix = folder + "/"
-    return {k[len(prefix) :]: row for k, row in readings.iterrows() if k.startswith(prefix)}
+def _folders(readings: pd.DataFrame) -> pd.Series:
+    """The render folder of every reading: its key without the ``/t<t>_<view>`` frame name."""
+    return readings["key"].str.rsplit("/", n=1).str[0]
+
+
+def _by_folder(readings: pd.DataFrame) -> dict[str, dict[str, dict[str, Any]]]:
+    """Readings grouped once: folder -> frame name -> reading."""
+    grouped: dict[str, dict[str, dict[str, Any]]] = {}
+    for row in readings.to_dict("records"):
+        folder, frame = row["key"].rsplit("/", 1)
+        grouped.setdefault(folder, {})[frame] = row
+    return grouped
 
 
 def frame_scores(plan: list[dict[str, Any]], readings: pd.DataFrame) -> pd.DataFrame:
     """ID, AED and APD of every pair at every (timestep, view) both renders share; NaN where a face was missed."""
-    by_key = readings.set_index("key")
+    by_folder = _by_folder(readings)
     rows = []
     for pair in plan:
-        originals = _frames(by_key, f"original/{pair['target']}")
-        edited = _frames(by_key, edited_key(pair))
+        originals = by_folder.get(f"original/{pair['target']}", {})
+        edited = by_folder.get(edited_key(pair), {})
         for frame in sorted(set(originals) & set(edited)):
             o, e = originals[frame], edited[frame]
             rows.append(
@@ -58,10 +67,7 @@ def frame_scores(plan: list[dict[str, Any]], readings: pd.DataFrame) -> pd.DataF
 
 
 def _features(readings: pd.DataFrame, folders: list[str]) -> np.ndarray:
-    keys = readings["key"].to_numpy()
-    mask = np.zeros(len(keys), dtype=bool)
-    for folder in folders:
-        mask |= np.char.startswith(keys.astype(str), folder + "/")
+    mask = _folders(readings).isin(folders).to_numpy()
     return np.asarray(readings.loc[mask, "inception"].tolist(), dtype=np.float64)
 
 
