@@ -12,6 +12,8 @@ from typing import Any
 import mlflow
 from kedro.framework.hooks import hook_impl
 
+from faceparts_pipeline.project_config import configured_avatar_ids, load_parameters, run_env
+
 
 def flat_segment_params(segment: dict[str, Any]) -> dict[str, Any]:
     """The segment parameters under their short names."""
@@ -48,3 +50,24 @@ class SweepRunsHook:
             with mlflow.start_run(nested=True, run_name=f"{row['avatar']} k={row['k']} eps={row['eps']}"):
                 mlflow.log_params({c: row[c] for c in param_columns})
                 mlflow.log_metrics({c: float(v) for c, v in row.items() if c not in param_columns})
+
+
+class AvatarEnvHook:
+    """Refuse a run whose ``--env`` lists other avatars than the pipelines were built for.
+
+    Kedro builds the pipelines (one namespace per avatar) before it knows ``--env``, so the avatar
+    list comes from ``KEDRO_ENV``; a run with only ``--env`` would silently run the wrong avatars.
+    """
+
+    @hook_impl
+    def after_context_created(self, context: Any) -> None:
+        built_env = run_env()
+        if context.env in (None, built_env):
+            return
+        built = configured_avatar_ids(load_parameters(context.project_path, built_env))
+        wanted = configured_avatar_ids(dict(context.params))
+        if built != wanted:
+            raise ValueError(
+                f"the pipelines were built for the avatars of conf env '{built_env}' ({built}), but --env {context.env} "
+                f"lists {wanted}: run `KEDRO_ENV={context.env} kedro run ...` instead of `kedro run --env {context.env}`"
+            )

@@ -18,10 +18,15 @@ def project_path() -> Path:
     return Path(os.environ.get("KEDRO_PROJECT_PATH") or Path.cwd())
 
 
-def load_parameters(path: Path | None = None) -> dict[str, Any]:
-    """The merged ``parameters*`` config of the project at ``path`` (default: :func:`project_path`)."""
+def run_env() -> str:
+    """The configuration environment pipelines are built for: ``KEDRO_ENV`` (which Kedro's session reads too) or ``local``."""
+    return os.environ.get("KEDRO_ENV") or "local"
+
+
+def load_parameters(path: Path | None = None, env: str | None = None) -> dict[str, Any]:
+    """The merged ``parameters*`` config of the project at ``path`` (default: :func:`project_path`) in ``env``."""
     path = Path(path or project_path())
-    loader = OmegaConfigLoader(conf_source=str(path / "conf"), base_env="base", default_run_env="local")
+    loader = OmegaConfigLoader(conf_source=str(path / "conf"), base_env="base", default_run_env="local", env=env or run_env())
     return dict(loader["parameters"])
 
 

@@ -8,6 +8,6 @@ CONFIG_LOADER_ARGS = {
     "default_run_env": "local",
 }
 
-from faceparts_pipeline.hooks import FlatMlflowParamsHook, SweepRunsHook  # noqa: E402
+from faceparts_pipeline.hooks import AvatarEnvHook, FlatMlflowParamsHook, SweepRunsHook  # noqa: E402
 
-HOOKS = (FlatMlflowParamsHook(), SweepRunsHook())
+HOOKS = (FlatMlflowParamsHook(), SweepRunsHook(), AvatarEnvHook())

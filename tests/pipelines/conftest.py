@@ -18,7 +18,7 @@ TINY = {
     "synthesize": {"count": 2, "prefix": "tiny_", "gaussians_per_avatar": 3000, "timesteps": 4, "seed": 11},
     "render": {
         "image_size": 48,
-        "distance": 0.75,
+        "distance": 3.2,
         "views": {"front": [0.0, 0.0], "side": [90.0, 0.0]},
         "sheet_timesteps": 2,
         "animation": {"image_size": 40, "view": [25.0, 5.0], "fps": 8},

@@ -19,7 +19,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "timesteps": 3,
         "views": {"front": [0.0, 0.0], "three_quarter": [30.0, 5.0]},
         "image_size": 224,
-        "distance": 0.6,
+        "distance": 2.6,  # head sizes from the head centre
         "sources_per_class": 1,
         "targets_per_source": None,
     },
@@ -27,7 +27,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "timesteps": 20,
         "views": {"front": [0.0, 0.0], "left": [-30.0, 5.0], "right": [30.0, 5.0]},
         "image_size": 512,
-        "distance": 0.6,
+        "distance": 2.6,  # head sizes from the head centre
         "sources_per_class": None,
         "targets_per_source": None,
     },

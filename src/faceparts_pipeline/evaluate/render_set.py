@@ -15,7 +15,8 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from faceparts_pipeline.evaluate.protocol import TRANSFER, frame_key
-from faceparts_pipeline.render.camera import Camera, orbit_camera
+from faceparts_pipeline.render.camera import Camera
+from faceparts_pipeline.render.framing import frame_from_params, framed_views
 from faceparts_pipeline.render.pictures import avatar_splats, spread_timesteps
 from faceparts_pipeline.render.renderer import render
 from faceparts_pipeline.rig import Rig
@@ -23,10 +24,10 @@ from faceparts_pipeline.segment.catalog import segments_table
 from faceparts_pipeline.swap.transfer import check_topology, merge_segment
 
 
-def evaluation_cameras(settings: dict[str, Any]) -> dict[str, Camera]:
-    """The protocol's views (yaw, pitch in degrees) at the protocol's image size."""
-    size, distance = int(settings["image_size"]), float(settings["distance"])
-    return {name: orbit_camera(float(yaw), float(pitch), distance, size=size) for name, (yaw, pitch) in settings["views"].items()}
+def evaluation_cameras(rig: Rig | None, table: pd.DataFrame | None, settings: dict[str, Any]) -> dict[str, Camera]:
+    """The protocol's views (yaw, pitch in degrees) around one avatar's head, at the protocol's image size."""
+    frame = frame_from_params(rig, table, settings)
+    return framed_views(frame, settings["views"], int(settings["image_size"]), float(settings["distance"]))
 
 
 def evaluation_timesteps(rig: Rig, count: int) -> list[int]:
@@ -38,7 +39,9 @@ class _LazyFrames:
     """Renders one frame per call, in whatever order the frames are asked for, keeping the last
     avatar's splats (and the last merged avatar) so consecutive frames of one timestep share them."""
 
-    def __init__(self, build: Callable[[str], tuple[pd.DataFrame, Rig]], cameras: dict[str, Camera], background, total: int):
+    def __init__(
+        self, build: Callable[[str], tuple[pd.DataFrame, Rig]], cameras: dict[str, dict[str, Camera]], background, total: int
+    ):
         self._build, self._cameras, self._background = build, cameras, background
         self._avatar_key: str | None = None
         self._avatar: tuple[pd.DataFrame, Rig] | None = None
@@ -54,7 +57,7 @@ class _LazyFrames:
         if self._splats_key != (folder, timestep):
             table, rig = self._avatar
             self._splats_key, self._splats = (folder, timestep), avatar_splats(table, rig, timestep)
-        image = render(self._splats, self._cameras[view], self._background).to_uint8()
+        image = render(self._splats, self._cameras[folder][view], self._background).to_uint8()
         self._bar.update()
         if self._bar.n >= self._total:
             self._bar.close()
@@ -70,7 +73,6 @@ def render_evaluation_set(
     Frames are rendered when asked for (Kedro's lazy saving writes them one by one, so a paper-sized
     set never sits in memory), and each original once however many pairs use it.
     """
-    cameras = evaluation_cameras(settings)
     background = tuple(float(c) for c in settings["background"])
     pairs = {f"edited/{p['name']}": p for p in plan if p["kind"] == TRANSFER}
     originals = list(dict.fromkeys([a for p in plan for a in (p["source"], p["target"])]))
@@ -89,11 +91,14 @@ def render_evaluation_set(
 
     folders = {f"original/{a}": a for a in originals} | {folder: p["target"] for folder, p in pairs.items()}
     steps = {a: evaluation_timesteps(avatar(a)["rig"], int(settings["timesteps"])) for a in originals}
+    # the target's head frame places the cameras of its original and of every edit of it
+    framing = {a: evaluation_cameras(avatar(a)["rig"], avatar(a)["point_cloud"], settings) for a in originals}
+    cameras = {folder: framing[owner] for folder, owner in folders.items()}
     keys = {
         frame_key(folder, t, view): (folder, t, view)
         for folder, owner in folders.items()
         for t in steps[owner]
-        for view in cameras
+        for view in settings["views"]
     }
     frames = _LazyFrames(build, cameras, background, len(keys))
     return {key: partial(frames.frame, *where) for key, where in keys.items()}

@@ -16,7 +16,8 @@ from PIL import ImageDraw, ImageFont
 from tqdm.auto import tqdm
 
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.render.camera import Camera, orbit_camera
+from faceparts_pipeline.render.camera import Camera
+from faceparts_pipeline.render.framing import framed_camera, head_frame
 from faceparts_pipeline.render.renderer import render
 from faceparts_pipeline.render.splats import Splats, splats_from_table
 from faceparts_pipeline.rig import Rig
@@ -153,7 +154,7 @@ def animation_frames(
     background: tuple[float, float, float] = (1.0, 1.0, 1.0),
 ) -> list[PILImage.Image]:
     """One frame per rig timestep (default all), each captioned with its timestep."""
-    camera = camera or orbit_camera(25.0, 5.0, size=256)
+    camera = camera or framed_camera(head_frame(rig, table), 25.0, 5.0, size=256)
     timesteps = list(range(rig.num_timesteps)) if timesteps is None else list(timesteps)
     grid = render_grid(
         lambda t: avatar_splats(table, rig, t), timesteps, [camera], background, desc=f"{caption} animation".strip()

@@ -13,6 +13,7 @@ from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.cluster import NOISE
 
+UNNAMED = "segment"  # the name of a segment that no region explains
 SEGMENT_COLUMNS = [
     "segment_id",
     "avatar",
@@ -50,15 +51,19 @@ def elongation(table: pd.DataFrame) -> np.ndarray:
 def semantic_name(
     region_fractions: dict[str, float], strand_like: bool, region_names: dict[str, str], strand_parts: set[str]
 ) -> str:
-    """Name a segment after the rig region most of it lies on; strand parts must look like strands."""
+    """Name a segment after the region most of it lies on; strand parts must look like strands.
+
+    A segment that no region explains (no regions, none mapped to a name, or a strand region under
+    a segment that does not look like strands) is named ``segment``: never guessed to be skin.
+    """
     for region, _ in sorted(region_fractions.items(), key=lambda kv: -kv[1]):
         name = region_names.get(region)
         if name is None:
             continue
         if name in strand_parts and not strand_like:
-            return "skin"
+            return UNNAMED
         return name
-    return "skin" if region_fractions else "segment"
+    return UNNAMED
 
 
 def build_catalog(

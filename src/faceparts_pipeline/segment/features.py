@@ -12,6 +12,7 @@ import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
 
+INPUT_COLUMNS = ["u", "v", "w"]  # the normalised centres the network reads
 FEATURE_DIM = 56
 SH_CLIP = 2.4
 FEATURE_NAMES = (

@@ -26,7 +26,8 @@ def test_evaluate_writes_table1_and_brackets_transfers_between_control_and_refer
     assert transfers and all(p["source"] != p["target"] for p in transfers)
     table = ParquetDataset(filepath=str(report / "table1.parquet"), version=Version(None, None)).load().set_index("segment")
     control, reference, overall = table.loc["control: same avatar"], table.loc["reference: other avatar"], table.loc["Global Avg"]
-    assert control["id_mean"] == 1.0 and control["aed_mean"] == 0.0 and control["apd_mean"] == 0.0
+    assert control["id_mean"] == pytest.approx(1.0, abs=1e-12)  # identical renders (cosine up to float rounding)
+    assert control["aed_mean"] == 0.0 and control["apd_mean"] == 0.0
     assert control["fid"] == pytest.approx(0.0, abs=1e-9)
     assert reference["id_mean"] < overall["id_mean"] < 1.0  # a transplanted part changes identity less than a new face
     assert overall["pairs"] == len(transfers) and overall["frames"] == 2 * len(transfers)
@@ -42,7 +43,7 @@ def test_evaluate_writes_table1_and_brackets_transfers_between_control_and_refer
     assert len(list((renders / "original").rglob("*.png"))) == 2 * 2  # each original once: 2 avatars x 2 frames
     client = tracking_client()
     run = latest_run(client, "evaluate")
-    assert run.data.metrics["evaluate.control.id_mean"] == 1.0
+    assert run.data.metrics["evaluate.control.id_mean"] == pytest.approx(1.0, abs=1e-12)
     assert run.data.metrics["evaluate.global_avg.id_mean"] == overall["id_mean"]
     artifacts = [a.path for a in client.list_artifacts(run.info.run_id, "evaluation")]
     assert {"evaluation/table1.md", "evaluation/originals_and_edits.png", "evaluation/models.json"} <= set(artifacts)

@@ -11,11 +11,11 @@ import numpy as np
 import pandas as pd
 from PIL import Image as PILImage
 
+from faceparts_pipeline.avatar_inputs import unpack_avatars
 from faceparts_pipeline.evaluate.protocol import TRANSFER, plan_pairs, resolve_settings
 from faceparts_pipeline.evaluate.readings import FaceModels, read_faces
 from faceparts_pipeline.evaluate.render_set import render_evaluation_set
 from faceparts_pipeline.evaluate.report import OVERALL, frame_scores, table1, table1_markdown
-from faceparts_pipeline.pipelines.swap.nodes import unpack_avatars
 from faceparts_pipeline.render.pictures import contact_sheet
 
 log = logging.getLogger(__name__)

@@ -6,8 +6,8 @@ from functools import partial, update_wrapper
 
 from kedro.pipeline import Pipeline, node
 
+from faceparts_pipeline.avatar_inputs import avatar_inputs
 from faceparts_pipeline.pipelines.evaluate import nodes
-from faceparts_pipeline.pipelines.swap.nodes import avatar_inputs
 
 
 def _bind(func, avatar_ids: list[str]):

@@ -11,19 +11,18 @@ from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params
+from faceparts_pipeline.render.framing import cameras_from_params
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.catalog import build_catalog
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE, cluster_channels
-from faceparts_pipeline.segment.features import FEATURE_NAMES, gaussian_features, normalized_positions
+from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS, gaussian_features, normalized_positions
 from faceparts_pipeline.segment.model import DisentanglerConfig
 from faceparts_pipeline.segment.scores import segmentation_scores
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
 log = logging.getLogger(__name__)
-INPUT_COLUMNS = ["u", "v", "w"]
 
 
 def globalize_avatar(gaussians: pd.DataFrame, rig: Rig | None, params: dict[str, Any]) -> pd.DataFrame:
@@ -164,7 +163,7 @@ def draw_segments(
 ) -> PILImage.Image:
     """Contact sheet: the avatar, its Gaussians by bottleneck channel, and by segment (noise grey)."""
     avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
-    cameras = cameras_from_params(params)
+    cameras = cameras_from_params(rig, None if rig is not None else globalize(gaussians, None, 0), params)
     channel = clusters["channel"].to_numpy()
     palette = categorical_colours(max(int(channel.max()) + 1, 1) + len(segments))
     channel_rgb = np.array(palette, dtype=np.float32)[channel]

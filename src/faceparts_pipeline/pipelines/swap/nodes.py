@@ -15,27 +15,14 @@ from kedro.io.core import generate_timestamp
 from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.avatar_inputs import unpack_avatars
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params
-from faceparts_pipeline.render.camera import orbit_camera
+from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
 from faceparts_pipeline.segment.catalog import segments_table
 from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, transplant_rig
 
 log = logging.getLogger(__name__)
-AVATAR_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
-
-
-def avatar_inputs(avatar_ids: list[str]) -> list[str]:
-    """Catalog names a swap node reads for the configured avatars, in :func:`unpack_avatars` order."""
-    return [f"{a}.{d}" for a in avatar_ids for d in AVATAR_INPUTS]
-
-
-def unpack_avatars(avatar_ids: list[str], data: tuple) -> dict[str, dict[str, Any]]:
-    it = iter(data)
-    return {a: {d: next(it) for d in AVATAR_INPUTS} for a in avatar_ids}
-
-
 # used where neither conf nor the command line says (``--params "swap.source=..."`` replaces the
 # whole ``swap`` mapping, so these must not live only in parameters_swap.yml)
 DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": False, "timestep": None}
@@ -113,7 +100,7 @@ def run_transfers(
         world = globalize(result.merged, rig, timestep).drop(columns=gt.BINDING)
         world.attrs.update({gt.ATTR_FRAME: "global"})
         names = set(segments.set_index("segment_id").loc[chosen, "name"])
-        expected = sorted({r for n in names for r in part_regions.get(n, [])})
+        expected = sorted({r for n in names for r in part_regions.get(n, []) if r in target_rig.regions})
         check = {
             "source": source,
             "target": target,
@@ -124,17 +111,19 @@ def run_transfers(
             "removed": int(result.changes["removed"].sum()),
             "dimmed": int(result.changes["dimmed"].sum()),
             "expected_regions": expected,
-            "landing_fraction": landing_fraction(segment[gt.BINDING].to_numpy(), target_rig, expected),
+            "landing_fraction": landing_fraction(segment[gt.BINDING].to_numpy(), target_rig, expected) if expected else None,
             "hair_transplant": bool(transfer["hair_transplant"]),
         }
+        if not expected:
+            check["landing_note"] = (
+                f"no landing check: the target has no regions for {sorted(names)} (it has {sorted(target_rig.regions) or 'none'})"
+            )
+        landing = f"{100 * check['landing_fraction']:.1f}% land in {expected}" if expected else check["landing_note"]
         log.info(
-            "%s: %d Gaussians in, %d removed, %d dimmed; %.1f%% land in %s",
+            "%s: %d Gaussians in, %d removed, %d dimmed; %s",
             name,
-            check["transferred"],
-            check["removed"],
-            check["dimmed"],
-            100 * check["landing_fraction"],
-            expected,
+            *(check[k] for k in ("transferred", "removed", "dimmed")),
+            landing,
         )
         merged_plys[f"{name}/point_cloud.ply/{version}"] = result.merged
         merged_rigs[f"{name}/rig.npz/{version}"] = rig
@@ -159,16 +148,20 @@ def draw_transfers(
     """Before/after contact sheets and an animation of each edited avatar over the target's motion."""
     avatars = unpack_avatars(avatar_ids, data)
     sheets, animations = {}, {}
-    cameras = cameras_from_params(params)
     for transfer in plan:
         name, source, target = transfer["name"], transfer["source"], transfer["target"]
         edited, edited_rig = latest_version(merged_plys, name), latest_version(merged_rigs, name)
         target_table, target_rig = avatars[target]["point_cloud"], avatars[target]["rig"]
         source_table, source_rig = avatars[source]["point_cloud"], avatars[source]["rig"]
+        cameras = cameras_from_params(target_rig, target_table, params)
+        source_cams = list(cameras_from_params(source_rig, source_table, params).values())
         timesteps = spread_timesteps(target_rig.num_timesteps, int(params["sheet_timesteps"]))[:3]
         cams = list(cameras.values())
         rows = render_grid(
-            lambda t: avatar_splats(source_table, source_rig, t), [source_rig.neutral_timestep], cams, desc=f"{name} source"
+            lambda t: avatar_splats(source_table, source_rig, t),
+            [source_rig.neutral_timestep],
+            source_cams,
+            desc=f"{name} source",
         )
         labels = [f"source {source}"]
         for t in timesteps:
@@ -176,9 +169,6 @@ def draw_transfers(
             rows += render_grid(lambda t: avatar_splats(edited, edited_rig, t), [t], cams, desc=f"{name} after")
             labels += [f"before t={t}", f"after t={t}"]
         sheets[name] = contact_sheet(rows, labels, list(cameras), f"{'+'.join(transfer['segments'])}: {source} -> {target}")
-        anim = params["animation"]
-        camera = orbit_camera(
-            float(anim["view"][0]), float(anim["view"][1]), float(params.get("distance", 0.75)), size=int(anim["image_size"])
-        )
+        camera = animation_camera(target_rig, target_table, params)
         animations[name] = animation_frames(edited, edited_rig, camera, caption=name)
     return sheets, animations

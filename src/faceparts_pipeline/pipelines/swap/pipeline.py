@@ -6,12 +6,13 @@ from functools import partial, update_wrapper
 
 from kedro.pipeline import Pipeline, node
 
+from faceparts_pipeline.avatar_inputs import avatar_inputs
 from faceparts_pipeline.pipelines.swap import nodes
 
 
 def create_pipeline(avatar_ids: list[str]) -> Pipeline:
     """Transfers named in ``params:swap`` (or on the command line) among ``avatar_ids``, in one run."""
-    avatars = nodes.avatar_inputs(avatar_ids)
+    avatars = avatar_inputs(avatar_ids)
     run = update_wrapper(partial(nodes.run_transfers, avatar_ids=avatar_ids), nodes.run_transfers)
     draw = update_wrapper(partial(nodes.draw_transfers, avatar_ids=avatar_ids), nodes.draw_transfers)
     return Pipeline(

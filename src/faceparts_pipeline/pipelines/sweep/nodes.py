@@ -19,12 +19,11 @@ import pandas as pd  # noqa: E402
 from PIL import Image as PILImage  # noqa: E402
 
 from faceparts_pipeline import gaussian_table as gt  # noqa: E402
-from faceparts_pipeline.pipelines.segment.nodes import INPUT_COLUMNS  # noqa: E402
-from faceparts_pipeline.pipelines.synthesize.nodes import cameras_from_params  # noqa: E402
+from faceparts_pipeline.render.framing import cameras_from_params  # noqa: E402
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
 from faceparts_pipeline.rig import Rig  # noqa: E402
 from faceparts_pipeline.segment.cluster import NOISE, cluster_channels  # noqa: E402
-from faceparts_pipeline.segment.features import FEATURE_NAMES  # noqa: E402
+from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS  # noqa: E402
 from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs  # noqa: E402
 from faceparts_pipeline.segment.scores import segment_ids, segmentation_scores  # noqa: E402
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler  # noqa: E402
@@ -128,7 +127,7 @@ def _label_colours(values: np.ndarray) -> np.ndarray:
 def draw_sweep(gaussians: pd.DataFrame, rig: Rig, labels: pd.DataFrame, params: dict[str, Any]) -> PILImage.Image:
     """Channels and segments for every k side by side (the paper's bottleneck-size figure)."""
     avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
-    camera = next(iter(cameras_from_params(params).values()))
+    camera = next(iter(cameras_from_params(rig, None if rig is not None else gaussians, params).values()))
     ks = [c.removeprefix("channel_k") for c in labels.columns if c.startswith("channel_k")]
     t = rig.neutral_timestep
     rows = []

@@ -10,7 +10,7 @@ from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.demo.avatars import synthesize_avatar
-from faceparts_pipeline.render.camera import Camera, orbit_camera
+from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_sheets, spread_timesteps
 from faceparts_pipeline.rig import Rig
 
@@ -40,12 +40,6 @@ def synthesize_demo_avatar(params: dict[str, Any], *, avatar_id: str, index: int
     return avatar.gaussians, avatar.rig, avatar.ground_truth
 
 
-def cameras_from_params(params: dict[str, Any], size_key: str = "image_size") -> dict[str, Camera]:
-    """Orbit cameras named in ``params['views']`` (yaw, pitch in degrees)."""
-    size, distance = int(params[size_key]), float(params.get("distance", 0.75))
-    return {name: orbit_camera(float(yaw), float(pitch), distance, size=size) for name, (yaw, pitch) in params["views"].items()}
-
-
 def draw_demo_avatar(
     gaussians: pd.DataFrame, rig: Rig, ground_truth: pd.DataFrame, params: dict[str, Any]
 ) -> tuple[PILImage.Image, PILImage.Image, list[PILImage.Image]]:
@@ -53,13 +47,14 @@ def draw_demo_avatar(
     avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
     timesteps = spread_timesteps(rig.num_timesteps, int(params["sheet_timesteps"]))
     sheet, parts = avatar_sheets(
-        gaussians, rig, cameras_from_params(params), timesteps, labels=ground_truth["part"].astype(str).to_numpy(), title=avatar
+        gaussians,
+        rig,
+        cameras_from_params(rig, gaussians, params),
+        timesteps,
+        labels=ground_truth["part"].astype(str).to_numpy(),
+        title=avatar,
     )
-    anim = params["animation"]
-    camera = orbit_camera(
-        float(anim["view"][0]), float(anim["view"][1]), float(params.get("distance", 0.75)), size=int(anim["image_size"])
-    )
-    frames = animation_frames(gaussians, rig, camera, caption=avatar)
+    frames = animation_frames(gaussians, rig, animation_camera(rig, gaussians, params), caption=avatar)
     log.info(
         "%s: drew %d x %d contact sheets and a %d-frame animation", avatar, len(timesteps), len(params["views"]), len(frames)
     )
