@@ -4,12 +4,16 @@
 "{avatar}.point_cloud":
   type: faceparts_pipeline.datasets.AvatarPLYDataset
   filepath: data/01_raw/avatars/{avatar}/point_cloud.ply
+  lam_clip: ${globals:lam.clip,null}  # LAM avatars (a *.zip with skin.glb + offset.ply) when there is no PLY
+  lam_timesteps: ${globals:lam.timesteps,20}
 
-"{avatar}.rig":  # rig.npz, else flame_param.npz posed with your FLAME model, else none (plain 3DGS)
+"{avatar}.rig":  # rig.npz, else flame_param.npz posed with your FLAME model, else a LAM avatar, else none (plain 3DGS)
   type: faceparts_pipeline.datasets.RigDataset
   filepath: data/01_raw/avatars/{avatar}/rig.npz
   flame_model: ${globals:flame.model}
   flame_masks: ${globals:flame.masks}
+  lam_clip: ${globals:lam.clip,null}
+  lam_timesteps: ${globals:lam.timesteps,20}
 
 "{avatar}.ground_truth":
   type: pandas.ParquetDataset

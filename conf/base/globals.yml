@@ -7,3 +7,15 @@
 flame:
   model: null
   masks: null
+
+# LAM avatars (Large Avatar Model: a *.zip, or the unpacked folder, with skin.glb + offset.ply) in
+# data/01_raw/avatars/<id>/ are read when the folder has no point_cloud.ply / rig.npz. Their rig is the
+# head mesh driven by an ARKit blendshape clip (JSON with `names` and `frames[i].weights`) plus a gentle
+# head turn; timestep 0 is always neutral. An `arkit_clip.json` beside the archive wins over `clip`;
+# with neither, the project's own clip is used (blinks, jaw open, smile, brow raise).
+#   lam:
+#     clip: /home/me/clips/arkit_clip.json
+#     timesteps: 20
+lam:
+  clip: null      # path to an ARKit clip JSON used by every LAM avatar without its own arkit_clip.json
+  timesteps: 20   # rig timesteps (neutral + clip frames spread evenly over the clip)

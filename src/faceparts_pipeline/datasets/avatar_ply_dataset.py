@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import PurePosixPath
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 import pandas as pd
 from kedro.io.core import get_filepath_str
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
+from faceparts_pipeline.lam import find_lam, read_lam_folder
 from faceparts_pipeline.ply_io import read_gaussian_ply, write_gaussian_ply
 from faceparts_pipeline.splat_formats import read_splat
 
@@ -17,19 +18,33 @@ class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
     """Loads a Gaussian PLY into the typed table of :mod:`faceparts_pipeline.gaussian_table`.
 
     The avatar id defaults to the PLY's folder name (``data/01_raw/avatars/<id>/point_cloud.ply``).
-    SuperSplat compressed PLYs are decoded transparently; when the PLY is absent but an antimatter15
-    ``.splat`` of the same name lies beside it (``point_cloud.splat``), that is read instead.
+    SuperSplat compressed PLYs are decoded transparently. Loading falls back in this order:
+    ``point_cloud.ply`` > an antimatter15 ``point_cloud.splat`` beside it > a LAM avatar in the same
+    folder (a ``*.zip`` holding ``skin.glb`` + ``offset.ply``, or those two unpacked), read by
+    :func:`faceparts_pipeline.lam.read_lam` with the clip ``arkit_clip.json`` beside it, else ``lam_clip``,
+    else the project's own; :class:`RigDataset` reads the same LAM avatar into the matching rig.
 
     Example catalog entry::
 
         "{avatar}.point_cloud":
           type: faceparts_pipeline.datasets.AvatarPLYDataset
           filepath: data/01_raw/avatars/{avatar}/point_cloud.ply
+          lam_clip: ${globals:lam.clip,null}          # ARKit clip JSON for LAM avatars (optional)
+          lam_timesteps: ${globals:lam.timesteps,20}  # rig timesteps of LAM avatars
     """
 
-    def __init__(self, *, filepath: str, avatar_id: str | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        *,
+        filepath: str,
+        avatar_id: str | None = None,
+        lam_clip: str | None = None,
+        lam_timesteps: int = 20,
+        **kwargs: Any,
+    ) -> None:
         super().__init__(filepath=filepath, **kwargs)
         self._avatar_id = avatar_id
+        self._lam_clip, self._lam_timesteps = lam_clip, lam_timesteps
 
     def _decode(self, data: bytes, source: str) -> pd.DataFrame:
         avatar = self._avatar_id or PurePosixPath(self._filepath).parent.name
@@ -44,10 +59,30 @@ class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
             if self._fs.exists(path):
                 with self._fs.open(path, mode="rb") as handle:
                     return self._decode(handle.read(), path)
+            if self._protocol == "file":
+                folder = Path(get_filepath_str(self._filepath.parent, self._protocol))
+                avatar = self._avatar_id or folder.name
+                lam = read_lam_folder(folder, self._lam_clip, self._lam_timesteps, avatar)
+                if lam is not None:
+                    return lam[0]
         return super().load()
 
     def _encode(self, data: pd.DataFrame) -> bytes:
         return write_gaussian_ply(data)
 
+    def _exists(self) -> bool:
+        if super()._exists():
+            return True
+        return (
+            self._version is None
+            and self._protocol == "file"
+            and find_lam(get_filepath_str(self._filepath.parent, "file")) is not None
+        )
+
     def _describe(self) -> dict[str, Any]:
-        return {**super()._describe(), "avatar_id": self._avatar_id}
+        return {
+            **super()._describe(),
+            "avatar_id": self._avatar_id,
+            "lam_clip": self._lam_clip,
+            "lam_timesteps": self._lam_timesteps,
+        }

@@ -3,13 +3,17 @@
 Loading looks next to ``filepath`` in this order: ``rig.npz`` itself; GaussianAvatars'
 ``flame_param.npz`` posed with the user's FLAME model file (``flame_model``, from
 ``conf/local/globals.yml``; with ``FLAME_masks.pkl`` for named regions and GaussianAvatars' teeth
-when the avatar needs them); and for a plain 3DGS ``point_cloud.ply`` (no ``binding_0``), ``None``.
+when the avatar needs them); a LAM avatar in the folder (a ``*.zip`` holding ``skin.glb`` +
+``offset.ply``, or the two unpacked), its head mesh posed by ``arkit_clip.json`` beside it, else by
+``lam_clip``, else by the project's own clip, over ``lam_timesteps`` (the same LAM avatar that
+:class:`AvatarPLYDataset` reads, with the same binding); and for a plain 3DGS ``point_cloud.ply``
+(no ``binding_0``), ``None``. So: rig.npz > flame_param.npz > LAM > plain 3DGS.
 """
 
 from __future__ import annotations
 
 import logging
-from pathlib import PurePosixPath
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 from kedro.io.core import get_filepath_str
@@ -20,6 +24,7 @@ from faceparts_pipeline.flame.model_file import load_flame_masks, load_flame_mod
 from faceparts_pipeline.flame.params import read_flame_params
 from faceparts_pipeline.flame.rig import flame_rig, model_for_binding
 from faceparts_pipeline.flame.teeth import NUM_TEETH_VERTICES, add_teeth
+from faceparts_pipeline.lam import find_lam, read_lam_folder
 from faceparts_pipeline.ply_io import read_binding_max
 from faceparts_pipeline.rig import Rig, rig_from_bytes, rig_to_bytes
 
@@ -37,11 +42,22 @@ class RigDataset(BinaryFileDataset[Rig | None]):
           filepath: data/01_raw/avatars/{avatar}/rig.npz
           flame_model: ${globals:flame.model,null}   # FLAME 2020 generic_model.pkl or flame2023.pkl
           flame_masks: ${globals:flame.masks,null}   # FLAME_masks.pkl (optional)
+          lam_clip: ${globals:lam.clip,null}          # ARKit clip JSON for LAM avatars (optional)
+          lam_timesteps: ${globals:lam.timesteps,20}  # rig timesteps of LAM avatars
     """
 
-    def __init__(self, *, flame_model: str | None = None, flame_masks: str | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        *,
+        flame_model: str | None = None,
+        flame_masks: str | None = None,
+        lam_clip: str | None = None,
+        lam_timesteps: int = 20,
+        **kwargs: Any,
+    ) -> None:
         super().__init__(**kwargs)
         self._flame_model, self._flame_masks = flame_model, flame_masks
+        self._lam_clip, self._lam_timesteps = lam_clip, lam_timesteps
 
     def _decode(self, data: bytes, source: str) -> Rig:
         return rig_from_bytes(data, source)
@@ -56,6 +72,10 @@ class RigDataset(BinaryFileDataset[Rig | None]):
         params_path = get_filepath_str(folder / FLAME_PARAMS, self._protocol)
         if self._fs.exists(params_path):
             return self._load_flame(params_path, folder)
+        if self._protocol == "file":
+            lam = read_lam_folder(Path(get_filepath_str(folder, "file")), self._lam_clip, self._lam_timesteps)
+            if lam is not None:
+                return lam[1]
         ply = get_filepath_str(folder / POINT_CLOUD, self._protocol)
         if self._fs.exists(ply) and read_binding_max(self._read(ply), ply) is None:
             log.info("%s: plain 3DGS (no binding_0), so no rig", ply)
@@ -63,7 +83,8 @@ class RigDataset(BinaryFileDataset[Rig | None]):
         raise AvatarInputError(
             get_filepath_str(self._filepath, self._protocol),
             None,
-            f"a rig: rig.npz, or GaussianAvatars' {FLAME_PARAMS} beside it (plain 3DGS, without binding_0, needs none)",
+            f"a rig: rig.npz, or GaussianAvatars' {FLAME_PARAMS} or a LAM avatar (skin.glb + offset.ply, zipped or not) "
+            "beside it (plain 3DGS, without binding_0, needs none)",
         )
 
     def _read(self, path: str) -> bytes:
@@ -102,7 +123,15 @@ class RigDataset(BinaryFileDataset[Rig | None]):
 
     def _exists(self) -> bool:
         folder = self._filepath.parent
-        return super()._exists() or self._fs.exists(get_filepath_str(folder / FLAME_PARAMS, self._protocol))
+        if super()._exists() or self._fs.exists(get_filepath_str(folder / FLAME_PARAMS, self._protocol)):
+            return True
+        return self._version is None and self._protocol == "file" and find_lam(get_filepath_str(folder, "file")) is not None
 
     def _describe(self) -> dict[str, Any]:
-        return {**super()._describe(), "flame_model": self._flame_model, "flame_masks": self._flame_masks}
+        return {
+            **super()._describe(),
+            "flame_model": self._flame_model,
+            "flame_masks": self._flame_masks,
+            "lam_clip": self._lam_clip,
+            "lam_timesteps": self._lam_timesteps,
+        }
