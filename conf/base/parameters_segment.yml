@@ -24,10 +24,37 @@ segment:
     usage_weight: 0.0       # appendix losses, off as in the paper's main results
     sparsity_weight: 0.0
     seed: 0
-  dbscan:
-    eps: auto               # "auto": the knee of each channel's k-distance curve; or metres
-    eps_scale: 1.0          # multiplies the auto eps
-    min_samples: 10
+  dbscan:                   # group clustering inside each channel (the block keeps the paper's name)
+    # DEPARTURE from the paper (which runs DBSCAN): "surface" = connected components over the mesh:
+    # Gaussians of a channel are neighbours when their bound triangles are at most `surface_rings`
+    # shared-vertex steps apart; parts that touch in space but not on the mesh stay apart, at any
+    # density. Needs a rig and a binding: plain 3DGS falls back to "dbscan" (logged).
+    # "dbscan": the paper's; "hdbscan": scikit-learn's HDBSCAN (no eps; min_cluster_size = min_samples).
+    method: surface
+    # DEPARTURE: "auto" = 2 x the channel's median distance to its min_samples-th neighbour (its own
+    # spacing; the paper tunes eps by hand). "knee": the knee of the k-distance curve (the former
+    # auto; lands on the sparse tail, 1.5-2 cm on real heads). Or metres, as in the paper (0.001-0.02).
+    eps: auto
+    eps_scale: 1.0          # multiplies an "auto" / "knee" eps
+    min_samples: 10         # DBSCAN's; for surface / hdbscan the smallest cluster (smaller ones are noise)
+    # surface: how far apart (in shared-vertex steps) two bound triangles may be. "auto" = the channel's
+    # median distance to its min_samples-th neighbour over the mesh, in steps, rounded up: 1-2 on the
+    # demo heads, 2-4 on LAM heads (one Gaussian per vertex), more on sparse avatars. Or an integer.
+    surface_rings: auto
+    surface_radius: null    # surface: null = mesh only; "eps" or metres = also within that distance in space
+    # surface: true = DBSCAN's core rule with neighbourhoods over the mesh (a face is core when min_samples
+    # Gaussians of its channel lie within reach): thin bridges stop joining parts (on LAM p2-1 the hair
+    # segment stops swallowing brows and goatee), but demo hair splits a little (IoU 0.98 vs 1.00). Needs
+    # surface_radius: null.
+    surface_core: false
+    # DEPARTURE: every separate piece of the mesh but the largest (eyeballs, teeth: they move rigidly on
+    # their own) is one segment, whatever the channels of its Gaussians (filed under the piece's majority
+    # channel). false = the paper's: pieces split by channel like everything else.
+    whole_pieces: true
+    # DEPARTURE: "attach" gives every noise point the segment of its nearest clustered neighbour in its
+    # channel (no Gaussian lost); "keep" makes each channel's noise one explicit segment; "drop" is the
+    # paper's. The noise_fraction metric counts noise before attachment either way.
+    noise: attach
   semantic:                 # rig region -> part name; strand parts must look like strands
     regions:
       scalp: hair

@@ -45,7 +45,7 @@ class SweepRunsHook:
         if not node.name.endswith("sweep_cells") or mlflow.active_run() is None:
             return
         cells = next(v for k, v in outputs.items() if k.endswith("sweep_cells"))
-        param_columns = ["avatar", "k", "eps", "min_samples", "epochs"]
+        param_columns = ["avatar", "k", "eps", "min_samples", "method", "noise", "epochs"]
         for row in cells.to_dict("records"):
             with mlflow.start_run(nested=True, run_name=f"{row['avatar']} k={row['k']} eps={row['eps']}"):
                 mlflow.log_params({c: row[c] for c in param_columns})

@@ -63,13 +63,13 @@ def test_dbscan_separates_blobs_and_drops_noise():
     rng = np.random.default_rng(1)
     points, truth = _blobs(rng)
     channels = np.zeros(len(points), dtype=np.int32)
-    result = cluster_channels(points, channels, "auto", 10)
+    result = cluster_channels(points, channels, "auto", 10, method="dbscan", noise="drop")  # the paper's refinement
     a, b = (np.bincount(result.cluster[s][result.cluster[s] >= 0]).argmax() for s in (slice(0, 400), slice(400, 800)))
     assert a != b
     assert (result.cluster[:400] == a).mean() > 0.95 and (result.cluster[400:800] == b).mean() > 0.95  # blob tails may be noise
     assert (result.cluster[800:] == NOISE).mean() > 0.9  # scattered points are noise
     assert set(result.eps) == {0}
-    fixed = cluster_channels(points, channels, 0.004, 10)
+    fixed = cluster_channels(points, channels, 0.004, 10, method="dbscan", noise="drop")
     assert ((fixed.cluster[:800] == fixed.cluster[0]) == (truth[:800] == 0)).mean() > 0.99
 
 

@@ -16,7 +16,7 @@ from faceparts_pipeline.render.pictures import avatar_splats, categorical_colour
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.catalog import build_catalog
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
-from faceparts_pipeline.segment.cluster import NOISE, cluster_channels
+from faceparts_pipeline.segment.cluster import NOISE, cluster_channels, clustering_options
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS, gaussian_features, normalized_positions
 from faceparts_pipeline.segment.model import DisentanglerConfig
 from faceparts_pipeline.segment.scores import segmentation_scores
@@ -77,17 +77,32 @@ def label_gaussians(checkpoint: dict[str, Any], features: pd.DataFrame) -> pd.Da
     return pd.DataFrame({"channel": relabel(checkpoint, xyz)})
 
 
-def cluster_segments(global_gaussians: pd.DataFrame, channels: pd.DataFrame, params: dict[str, Any]) -> pd.DataFrame:
-    """DBSCAN on global xyz inside each channel; cluster -1 is noise."""
-    dbscan = params["dbscan"]
+def _timestep_of(global_gaussians: pd.DataFrame, rig: Rig) -> int:
+    """The rig timestep the Gaussians were globalized at (the neutral one when not recorded)."""
+    timestep = global_gaussians.attrs.get("timestep")
+    return rig.neutral_timestep if timestep is None else int(timestep)
+
+
+def cluster_segments(
+    global_gaussians: pd.DataFrame, channels: pd.DataFrame, rig: Rig | None, gaussians: pd.DataFrame, params: dict[str, Any]
+) -> pd.DataFrame:
+    """Cluster inside each channel (``segment.dbscan.method``; surface needs the rig and the binding).
+
+    ``cluster`` -1 is a dropped noise point; ``was_noise`` marks every point that was noise before
+    ``segment.dbscan.noise`` attached or kept it. ``channel`` is the channel a Gaussian's segment is
+    filed under: its own bottleneck channel, except on a mesh piece kept whole (``whole_pieces``: an
+    eyeball), filed under the piece's majority channel. The network's own labels stay in ``channels``.
+    """
+    binding = gaussians[gt.BINDING].to_numpy() if gt.BINDING in gaussians.columns else None
     result = cluster_channels(
         global_gaussians[gt.POSITION].to_numpy(np.float64),
         channels["channel"].to_numpy(),
-        dbscan["eps"],
-        int(dbscan["min_samples"]),
-        float(dbscan.get("eps_scale", 1.0)),
+        **clustering_options(params["dbscan"]),
+        binding=binding,
+        faces=None if rig is None else rig.faces,
+        vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
     )
-    out = pd.DataFrame({"channel": channels["channel"].to_numpy(), "cluster": result.cluster})
+    out = pd.DataFrame({"channel": result.channel, "cluster": result.cluster, "was_noise": result.was_noise.astype(bool)})
     out["eps"] = out["channel"].map(result.eps).astype("float64")
     return out
 
@@ -136,6 +151,13 @@ def score_segmentation(clusters: pd.DataFrame, ground_truth: pd.DataFrame) -> di
     return scores
 
 
+def _was_noise(clusters: pd.DataFrame) -> np.ndarray:
+    """Points that were noise before attachment (older clusters tables have no ``was_noise``: dropped points)."""
+    if "was_noise" in clusters.columns:
+        return clusters["was_noise"].to_numpy(bool)
+    return (clusters["cluster"] == NOISE).to_numpy()
+
+
 def segment_metrics(
     history: pd.DataFrame, clusters: pd.DataFrame, segments: pd.DataFrame, scores: dict[str, Any] | None = None
 ) -> dict:
@@ -143,7 +165,7 @@ def segment_metrics(
     metrics: dict[str, Any] = {
         "loss": [{"value": float(v), "step": int(s)} for s, v in zip(history["epoch"], history["loss"], strict=True)],
         "num_segments": {"value": float(len(segments)), "step": 0},
-        "noise_fraction": {"value": float((clusters["cluster"] == NOISE).mean()), "step": 0},
+        "noise_fraction": {"value": float(_was_noise(clusters).mean()), "step": 0},
     }
     usage = clusters["channel"].value_counts(normalize=True)
     for channel, share in usage.items():

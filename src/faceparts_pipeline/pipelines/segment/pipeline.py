@@ -13,7 +13,12 @@ def _template(with_scores: bool) -> Pipeline:
         node(nodes.build_features, "global_gaussians", "features", name="build_features"),
         node(nodes.train_model, ["features", "params:segment"], ["disentangler", "training_history"], name="train_disentangler"),
         node(nodes.label_gaussians, ["disentangler", "features"], "channels", name="label"),
-        node(nodes.cluster_segments, ["global_gaussians", "channels", "params:segment"], "clusters", name="dbscan"),
+        node(
+            nodes.cluster_segments,
+            ["global_gaussians", "channels", "rig", "point_cloud", "params:segment"],
+            "clusters",
+            name="dbscan",
+        ),
         node(
             nodes.catalog_segments,
             ["point_cloud", "global_gaussians", "clusters", "rig", "params:segment"],

@@ -22,7 +22,7 @@ from faceparts_pipeline import gaussian_table as gt  # noqa: E402
 from faceparts_pipeline.render.framing import cameras_from_params  # noqa: E402
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
 from faceparts_pipeline.rig import Rig  # noqa: E402
-from faceparts_pipeline.segment.cluster import NOISE, cluster_channels  # noqa: E402
+from faceparts_pipeline.segment.cluster import cluster_channels, clustering_options  # noqa: E402
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS  # noqa: E402
 from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs  # noqa: E402
 from faceparts_pipeline.segment.scores import segment_ids, segmentation_scores  # noqa: E402
@@ -34,11 +34,14 @@ log = logging.getLogger(__name__)
 def sweep_cells(
     features: pd.DataFrame,
     global_gaussians: pd.DataFrame,
+    rig: Rig | None,
     segment: dict[str, Any],
     sweep: dict[str, Any],
     ground_truth: pd.DataFrame | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Train once per k, cluster for every eps: one row of parameters and metrics per cell.
+
+    Clustering follows ``segment.dbscan`` (method, noise, ...); ``sweep.method`` / ``sweep.noise`` override it.
 
     Also returns every Gaussian's channel and segment for each k (segments at the first eps), for pictures.
     """
@@ -47,6 +50,11 @@ def sweep_cells(
     targets = features[FEATURE_NAMES].to_numpy(np.float32)
     world = global_gaussians[gt.POSITION].to_numpy(np.float64)
     min_samples = int(sweep.get("min_samples", segment["dbscan"]["min_samples"]))
+    settings = {**segment["dbscan"], "min_samples": min_samples, **{k: sweep[k] for k in ("method", "noise") if k in sweep}}
+    binding = global_gaussians[gt.BINDING].to_numpy() if gt.BINDING in global_gaussians.columns else None
+    faces = None if rig is None else rig.faces
+    timestep = global_gaussians.attrs.get("timestep")
+    vertices = None if rig is None else rig.vertices_at(rig.neutral_timestep if timestep is None else int(timestep))
     training = TrainingConfig(**{**segment["training"], **sweep.get("training", {})})
     truth = ground_truth["part"].astype(str).to_numpy() if ground_truth is not None else None
     rows, labels = [], {}
@@ -55,22 +63,26 @@ def sweep_cells(
         result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} k={k}")
         channels = result.model.label(PointInputs.build(xyz, model_config))
         for j, eps in enumerate(sweep["eps"]):
-            clusters = cluster_channels(world, channels, eps, min_samples).cluster
-            segments = segment_ids(channels, clusters)
+            options = clustering_options({**settings, "eps": eps})
+            clustered = cluster_channels(world, channels, **options, binding=binding, faces=faces, vertices=vertices)
+            clusters, filed = clustered.cluster, clustered.channel
+            segments = segment_ids(filed, clusters)
             row = {
                 "avatar": avatar,
                 "k": int(k),
                 "eps": str(eps),
                 "min_samples": min_samples,
+                "method": options["method"],
+                "noise": options["noise"],
                 "epochs": training.epochs,
                 "final_loss": result.loss_history[-1],
                 "channels_used": int((result.channel_usage > 0).sum()),
                 "num_segments": int(len(np.unique(segments[segments >= 0]))),
-                "noise_fraction": float((clusters == NOISE).mean()),
+                "noise_fraction": float(clustered.was_noise.mean()),  # before attachment
                 **{f"channel_usage_{c}": float(u) for c, u in enumerate(result.channel_usage)},
             }
             if truth is not None:
-                scores = segmentation_scores(channels, clusters, truth)
+                scores = segmentation_scores(filed, clusters, truth)
                 row.update({"ari_channels": scores["ari_channels"], "ari_segments": scores["ari_segments"]})
                 row.update({f"best_iou_{p}": v for p, v in scores["best_iou"].items()})
                 row["mean_best_iou"] = float(np.mean(list(scores["best_iou"].values())))

@@ -13,7 +13,7 @@ def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pi
     scored = scored or set()
     pipes = []
     for avatar in avatar_ids:
-        inputs = ["features", "global_gaussians", "params:segment", "params:sweep"] + (
+        inputs = ["features", "global_gaussians", "rig", "params:segment", "params:sweep"] + (
             ["ground_truth"] if avatar in scored else []
         )
         template = Pipeline(
