@@ -55,7 +55,17 @@ segment:
     # channel (no Gaussian lost); "keep" makes each channel's noise one explicit segment; "drop" is the
     # paper's. The noise_fraction metric counts noise before attachment either way.
     noise: attach
-  semantic:                 # rig region -> part name; strand parts must look like strands
+  # DEPARTURE: a segment that straddles the face region of one of `parts` (the rig's regions, or the
+  # landmark regions) gives the Gaussians it has there a segment of their own, when they are at least
+  # min_fraction of it (and dbscan.min_samples); strand parts only where they look like strands (below).
+  # On real heads brows run into the hairline and a goatee into the sideburns over the surface itself.
+  split:
+    enabled: true
+    parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard]
+    min_fraction: 0.02
+  # rig region -> part name; a strand part must look like strands: elongated splats (median longest /
+  # second axis >= min_elongation), or a channel other than the skin's (real captures' brows are not elongated)
+  semantic:
     regions:
       scalp: hair
       left_brow: left_eyebrow

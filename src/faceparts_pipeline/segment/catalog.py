@@ -12,6 +12,7 @@ import pandas as pd
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.cluster import NOISE
+from faceparts_pipeline.segment.region_split import gaussian_parts, looks_like_strands, skin_channel
 
 UNNAMED = "segment"  # the name of a segment that no region explains
 SEGMENT_COLUMNS = [
@@ -53,15 +54,15 @@ def semantic_name(
 ) -> str:
     """Name a segment after the region most of it lies on; strand parts must look like strands.
 
-    A segment that no region explains (no regions, none mapped to a name, or a strand region under
-    a segment that does not look like strands) is named ``segment``: never guessed to be skin.
+    Regions are tried from the most covered down; a strand region is passed over for a segment that
+    does not look like strands. A segment that no region explains is named ``segment``, never guessed.
     """
     for region, _ in sorted(region_fractions.items(), key=lambda kv: -kv[1]):
         name = region_names.get(region)
         if name is None:
             continue
         if name in strand_parts and not strand_like:
-            return UNNAMED
+            continue  # e.g. skin under the scalp: the next region explains it
         return name
     return UNNAMED
 
@@ -80,6 +81,9 @@ def build_catalog(
     avatar = local.attrs.get(gt.ATTR_AVATAR, "")
     keep = clusters != NOISE
     face_regions = rig.face_region_labels() if rig is not None and gt.BINDING in local.columns else None
+    binding = local[gt.BINDING].to_numpy() if gt.BINDING in local.columns else None
+    parts = gaussian_parts(binding, rig, region_names)
+    skin = skin_channel(channels, parts) if len(parts) else None
     xyz = global_[gt.POSITION].to_numpy()
     stretch = elongation(global_)
     rows = []
@@ -93,6 +97,7 @@ def build_catalog(
             fractions = {str(lab) or "unassigned": float(c) / len(members) for lab, c in zip(labels, counts, strict=True)}
         top = max(fractions, key=fractions.get) if fractions else ""
         median_stretch = float(np.median(stretch[members]))
+        strands = looks_like_strands(channel, stretch[members], skin, min_elongation)
         p = xyz[members]
         rows.append(
             {
@@ -100,7 +105,7 @@ def build_catalog(
                 "avatar": avatar,
                 "channel": channel,
                 "cluster": cluster,
-                "name": semantic_name(fractions, median_stretch >= min_elongation, region_names, set(strand_parts)),
+                "name": semantic_name(fractions, strands, region_names, set(strand_parts)),
                 "count": len(members),
                 **dict(zip(["centroid_x", "centroid_y", "centroid_z"], p.mean(axis=0).tolist(), strict=True)),
                 **dict(zip(["min_x", "min_y", "min_z"], p.min(axis=0).tolist(), strict=True)),

@@ -14,11 +14,12 @@ from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.render.framing import cameras_from_params
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.segment.catalog import build_catalog
+from faceparts_pipeline.segment.catalog import build_catalog, elongation
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE, cluster_channels, clustering_options
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS, gaussian_features, normalized_positions
 from faceparts_pipeline.segment.model import DisentanglerConfig
+from faceparts_pipeline.segment.region_split import SplitSettings, gaussian_parts, split_by_regions
 from faceparts_pipeline.segment.scores import segmentation_scores
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
@@ -102,7 +103,24 @@ def cluster_segments(
         faces=None if rig is None else rig.faces,
         vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
     )
-    out = pd.DataFrame({"channel": result.channel, "cluster": result.cluster, "was_noise": result.was_noise.astype(bool)})
+    cluster = result.cluster
+    split = params.get("split") or {}
+    if split.get("enabled", True) and rig is not None and rig.regions and binding is not None:
+        semantic = params["semantic"]
+        cluster = split_by_regions(
+            result.channel,
+            cluster,
+            gaussian_parts(binding, rig, semantic["regions"]),
+            elongation(global_gaussians),
+            set(semantic["strand_parts"]),
+            float(semantic["min_elongation"]),
+            SplitSettings(
+                tuple(split.get("parts", SplitSettings.parts)),
+                float(split.get("min_fraction", SplitSettings.min_fraction)),
+                int(params["dbscan"]["min_samples"]),
+            ),
+        )
+    out = pd.DataFrame({"channel": result.channel, "cluster": cluster, "was_noise": result.was_noise.astype(bool)})
     out["eps"] = out["channel"].map(result.eps).astype("float64")
     return out
 
