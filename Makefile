@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export KEDRO_DISABLE_TELEMETRY := true
 export DO_NOT_TRACK := 1
 
-.PHONY: demo test lint benchmark viz mlflow clean-data
+.PHONY: demo test lint benchmark viz mlflow clean-data realdata realheads
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -40,6 +40,26 @@ viz: $(STAMP)
 
 mlflow: $(STAMP)
 	$(VENV)/bin/mlflow ui --backend-store-uri sqlite:///mlflow.db
+
+# The two real LAM heads of ../shared/realdata (not the project's files: linked, never copied), the ARKit
+# clip beside each, and their hand-made ground truth from ground_truth/real_heads/.
+REALDATA ?= ../shared/realdata
+REAL_HEADS := lam_nyx lam_p2-1
+realdata:
+	@test -d $(REALDATA) || { echo "no $(REALDATA): put the LAM archives there (see README, Real heads)"; exit 1; }
+	@for head in $(REAL_HEADS); do \
+		mkdir -p data/01_raw/avatars/$$head; \
+		ln -sf $(abspath $(REALDATA))/$$head.zip data/01_raw/avatars/$$head/$$head.zip; \
+		ln -sf $(abspath $(REALDATA))/arkit_clip.json data/01_raw/avatars/$$head/arkit_clip.json; \
+		cp ground_truth/real_heads/$$head.parquet data/01_raw/avatars/$$head/ground_truth.parquet; \
+		echo "data/01_raw/avatars/$$head: $$head.zip, arkit_clip.json (links), ground_truth.parquet"; \
+	done
+
+# segment, swap and evaluate on the real heads (conf/realheads)
+realheads: $(STAMP) realdata
+	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipeline=segment
+	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipeline=swap
+	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipeline=evaluate
 
 clean-data:
 	find data -mindepth 2 ! -name .gitkeep -delete

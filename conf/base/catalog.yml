@@ -33,6 +33,27 @@
   fps: 8
 
 # --- segment -------------------------------------------------------------------------------
+"{avatar}.regions":  # one face region per rig face (per Gaussian for a plain capture): the rig's own, else landmarks
+  type: pandas.ParquetDataset
+  filepath: data/03_primary/{avatar}/regions.parquet
+  versioned: true
+
+"{avatar}.gaussian_regions":  # the region of every Gaussian (by position where it lies far from its face)
+  type: pandas.ParquetDataset
+  filepath: data/03_primary/{avatar}/gaussian_regions.parquet
+  versioned: true
+
+"{avatar}.regions_sheet":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  artifact_path: "{avatar}"
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/{avatar}/regions.png
+
+"{avatar}.region_scores":  # landmark regions against the rig's own (demo heads, FLAME masks): IoU per region
+  type: json.JSONDataset
+  filepath: data/08_reporting/{avatar}/region_scores.json
+
 "{avatar}.global_gaussians":
   type: pandas.ParquetDataset
   filepath: data/02_intermediate/{avatar}/global_gaussians.parquet
@@ -93,7 +114,8 @@
   prefix: "{avatar}"
 
 # --- swap: outputs are partitioned by transfer name (<source>__<segments>__<target>); model
-# outputs carry a version folder (<transfer>/<file>/<version>/<file>, Kedro's versioned layout)
+# outputs carry a version folder (<transfer>/<file>/<version>/<file>, Kedro's versioned layout); pictures and
+# checks one folder per run (<transfer>/<version>/<file>, the same version), so reruns keep earlier ones
 swap_point_clouds:  # the edited avatars, GaussianAvatars format: segment them like any avatar
   type: partitions.PartitionedDataset
   path: data/07_model_output/swaps

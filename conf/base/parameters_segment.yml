@@ -55,16 +55,17 @@ segment:
     # channel (no Gaussian lost); "keep" makes each channel's noise one explicit segment; "drop" is the
     # paper's. The noise_fraction metric counts noise before attachment either way.
     noise: attach
-  # DEPARTURE: a segment that straddles the face region of one of `parts` (the rig's regions, or the
-  # landmark regions) gives the Gaussians it has there a segment of their own, when they are at least
-  # min_fraction of it (and dbscan.min_samples); strand parts only where they look like strands (below).
-  # On real heads brows run into the hairline and a goatee into the sideburns over the surface itself.
+  # DEPARTURE: the Gaussians of each of `parts`' face region (the rig's regions, or the landmark regions)
+  # become one segment, gathered from whatever segments and channels clustering put them in; strand parts
+  # (brows, beard, mustache) only from segments that are not mostly skin (skin_share of their Gaussians on
+  # skin regions), so a beardless chin stays skin. Real heads need it: brows run into the hairline and a
+  # goatee into the sideburns over the surface itself, lips are skin-coloured, an eye spans channels.
   split:
     enabled: true
-    parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard]
-    min_fraction: 0.02
+    parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard, clothing]
+    skin_share: 0.5
   # rig region -> part name; a strand part must look like strands: elongated splats (median longest /
-  # second axis >= min_elongation), or a channel other than the skin's (real captures' brows are not elongated)
+  # second axis >= min_elongation), or a channel that does not carry the skin (real captures' brows are not elongated)
   semantic:
     regions:
       scalp: hair

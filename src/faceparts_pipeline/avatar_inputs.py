@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-AVATAR_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
+AVATAR_INPUTS = ("point_cloud", "rig", "regions", "segments", "segment_gaussians")
 
 
 def avatar_inputs(avatar_ids: list[str]) -> list[str]:

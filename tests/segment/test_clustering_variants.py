@@ -180,13 +180,14 @@ def test_the_node_reports_noise_before_attachment_and_keeps_every_gaussian(lip_g
     table = gt.make_table(columns, avatar_id="lips", sh_degree=0, frame="global")
     channels = pd.DataFrame({"channel": np.zeros(len(xyz), dtype=np.int64)})
     params = {"dbscan": {"method": "surface", "min_samples": 10, "noise": "attach", "whole_pieces": False}}
-    clusters = cluster_segments(table, channels, rig, table, params)
+    no_regions = pd.DataFrame({"region": [""] * len(table)})  # regions play no part here
+    clusters = cluster_segments(table, channels, rig, table, no_regions, params)
     assert (clusters["cluster"] >= 0).all() and clusters["was_noise"].sum() == 2
     assert clusters["cluster"].nunique() == 2  # the lips; the strays joined the nearer one
     history = pd.DataFrame({"epoch": [0], "loss": [1.0]})
-    metrics = segment_metrics(history, clusters, pd.DataFrame({"segment_id": ["c0_s0", "c0_s1"]}))
+    metrics = segment_metrics(history, clusters, pd.DataFrame({"segment_id": ["c0_s0", "c0_s1"]}), {})
     assert metrics["noise_fraction"]["value"] == pytest.approx(2 / len(xyz))
-    dropped = cluster_segments(table, channels, rig, table, {"dbscan": {**params["dbscan"], "noise": "drop"}})
+    dropped = cluster_segments(table, channels, rig, table, no_regions, {"dbscan": {**params["dbscan"], "noise": "drop"}})
     assert (dropped["cluster"] == NOISE).sum() == 2
 
 
@@ -226,7 +227,10 @@ def test_plain_3dgs_without_binding_falls_back_to_dbscan(lip_gap, caplog):
     columns = {name: np.zeros(len(xyz)) for name in gt.float_columns(0)}
     columns.update({"x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]})
     plain = gt.make_table(columns, avatar_id="plain", sh_degree=0, frame="global")
-    clusters = cluster_segments(plain, pd.DataFrame({"channel": channels}), None, plain, {"dbscan": {"method": "surface"}})
+    no_regions = pd.DataFrame({"region": [""] * len(plain)})
+    clusters = cluster_segments(
+        plain, pd.DataFrame({"channel": channels}), None, plain, no_regions, {"dbscan": {"method": "surface"}}
+    )
     np.testing.assert_array_equal(clusters["was_noise"], result.was_noise)
     assert clusters["eps"].notna().all()
 

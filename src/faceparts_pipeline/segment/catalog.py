@@ -10,9 +10,8 @@ import numpy as np
 import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
-from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.region_split import gaussian_parts, looks_like_strands, skin_channel
+from faceparts_pipeline.segment.region_split import looks_like_strands, part_names, skin_channels
 
 UNNAMED = "segment"  # the name of a segment that no region explains
 SEGMENT_COLUMNS = [
@@ -72,18 +71,20 @@ def build_catalog(
     global_: pd.DataFrame,
     channels: np.ndarray,
     clusters: np.ndarray,
-    rig: Rig | None,
+    regions: np.ndarray | None,
     region_names: dict[str, str],
     strand_parts: list[str],
     min_elongation: float,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Segments table and the segments' (local) Gaussians with ``segment_id``; noise is dropped."""
+    """Segments table and the segments' (local) Gaussians with ``segment_id``; noise is dropped.
+
+    ``regions`` is the face region of every Gaussian (None: the avatar has none, every segment is ``segment``).
+    """
     avatar = local.attrs.get(gt.ATTR_AVATAR, "")
     keep = clusters != NOISE
-    face_regions = rig.face_region_labels() if rig is not None and gt.BINDING in local.columns else None
-    binding = local[gt.BINDING].to_numpy() if gt.BINDING in local.columns else None
-    parts = gaussian_parts(binding, rig, region_names)
-    skin = skin_channel(channels, parts) if len(parts) else None
+    regions = None if regions is None else np.asarray(regions, dtype=object)
+    parts = part_names(regions, region_names)
+    skin = skin_channels(channels, parts) if regions is not None else set()
     xyz = global_[gt.POSITION].to_numpy()
     stretch = elongation(global_)
     rows = []
@@ -92,8 +93,8 @@ def build_catalog(
         members = np.flatnonzero(keys == key)
         channel, cluster = int(channels[members[0]]), int(clusters[members[0]])
         fractions: dict[str, float] = {}
-        if face_regions is not None:
-            labels, counts = np.unique(face_regions[local[gt.BINDING].to_numpy()[members]], return_counts=True)
+        if regions is not None:
+            labels, counts = np.unique(regions[members].astype(str), return_counts=True)
             fractions = {str(lab) or "unassigned": float(c) / len(members) for lab, c in zip(labels, counts, strict=True)}
         top = max(fractions, key=fractions.get) if fractions else ""
         median_stretch = float(np.median(stretch[members]))

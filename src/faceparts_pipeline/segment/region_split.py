@@ -1,12 +1,13 @@
-"""Split segments where they straddle face regions (a departure from the paper).
+"""Cut facial parts out of the segments along face regions (a departure from the paper).
 
-On real heads a facial part can touch another of its channel over the surface itself: the brows
-run into the hairline, a goatee into the sideburns, and the lips are skin-coloured. Clustering
-inside a channel cannot cut those apart, but the face regions (landmark-derived, or the rig's own)
-say where each part may lie. A segment that covers the region of a *split part* (brow, eye, lips,
-mustache zone, beard zone) with enough of its Gaussians gives those Gaussians a segment of their
-own; a strand part (brows, beard, mustache) is split off only where its Gaussians look like
-strands, so beardless skin in the beard zone stays skin.
+On real heads a facial part touches others of its channel over the surface itself (brows run into
+the hairline, a goatee into the sideburns), the lips are skin-coloured, and an eye spreads over
+several channels (iris, sclera, lashes). Clustering inside a channel cannot cut those apart, but
+the face regions (landmark-derived, or the rig's own) say where each part may lie. For every *split
+part* (brows, eyes, lips, mustache, beard, clothing) the Gaussians of its region become one segment,
+gathered from every segment and channel they were clustered into; strand parts (brows, beard,
+mustache) only from segments that are not mostly skin, so the skin of a beardless chin stays skin.
+What is left of each segment keeps its id.
 """
 
 from __future__ import annotations
@@ -19,76 +20,75 @@ import numpy as np
 from faceparts_pipeline.segment.cluster import NOISE
 
 log = logging.getLogger(__name__)
+SKIN = "skin"
 
 
 @dataclass(frozen=True)
 class SplitSettings:
-    """Which parts are cut out of the segments that straddle them, and how much of a segment it takes."""
+    """Which parts are cut out along their regions, the smallest piece worth a segment, and what makes a skin channel."""
 
-    parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard")
-    min_fraction: float = 0.02  # of the segment
+    parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard", "clothing")
     min_size: int = 10  # Gaussians
+    skin_share: float = 0.5  # a segment (or channel) with at least this share of its Gaussians on skin regions is skin
 
 
-def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, skin: str = "skin") -> int | None:
-    """The channel holding most of the Gaussians on skin regions (forehead, cheeks, nose, neck), if any lie there."""
-    on_skin = np.asarray(part_of_gaussian, dtype=object) == skin
-    if not on_skin.any():
-        return None
-    values, counts = np.unique(np.asarray(channels)[on_skin], return_counts=True)
-    return int(values[np.argmax(counts)])
+def skin_channels(channels: np.ndarray, part_of_gaussian: np.ndarray, share: float = 0.5) -> set[int]:
+    """Channels whose Gaussians lie mostly on skin regions (forehead, cheeks, nose, neck, ears)."""
+    channels = np.asarray(channels)
+    on_skin = np.asarray(part_of_gaussian, dtype=object) == SKIN
+    return {int(c) for c in np.unique(channels) if on_skin[channels == c].mean() >= share}
 
 
-def looks_like_strands(channel: int, elongation: np.ndarray, skin: int | None, min_elongation: float) -> bool:
-    """Whether Gaussians may form a strand part (hair, brows, beard): elongated, or in another channel than the skin.
+def looks_like_strands(channel: int, elongation: np.ndarray, skin: set[int], min_elongation: float) -> bool:
+    """Whether a segment may be a strand part (hair, brows, beard): elongated splats, or not a skin channel.
 
     Procedural strands are long thin splats; on real captures a brow or a goatee is no more elongated
     than skin, but the bottleneck gives it another channel than the skin around it.
     """
     elongated = len(elongation) > 0 and float(np.median(elongation)) >= min_elongation
-    return elongated or (skin is not None and channel != skin)
+    return elongated or (bool(skin) and channel not in skin)
 
 
 def split_by_regions(
     channels: np.ndarray,
     clusters: np.ndarray,
     part_of_gaussian: np.ndarray,
-    elongation: np.ndarray,
     strand_parts: set[str],
-    min_elongation: float,
     settings: SplitSettings,
-) -> np.ndarray:
-    """New cluster ids: each segment's Gaussians that lie in a split part's region become a segment of their own.
+) -> tuple[np.ndarray, np.ndarray]:
+    """New ``(channel, cluster)`` per Gaussian: each split part's region becomes one segment of its own.
 
-    ``part_of_gaussian`` is the part name each Gaussian's region maps to ('' where none). A strand part is
-    split off only where :func:`looks_like_strands`. Cluster ids stay per channel; new ones follow the largest.
+    ``part_of_gaussian`` is the part name each Gaussian's region maps to ('' where none). A part's segment
+    is filed under the channel most of its Gaussians come from, with the next free cluster id there;
+    dropped noise stays dropped.
     """
-    channels, clusters = np.asarray(channels), np.asarray(clusters).copy()
+    channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
-    skin = skin_channel(channels, parts)
-    result = clusters.copy()
-    for channel in np.unique(channels):
-        in_channel = channels == channel
-        next_id = int(clusters[in_channel].max(initial=NOISE)) + 1
-        for cluster in np.unique(clusters[in_channel & (clusters != NOISE)]):
-            members = np.flatnonzero(in_channel & (clusters == cluster))
-            for part in settings.parts:
-                piece = members[parts[members] == part]
-                if part in strand_parts and not looks_like_strands(int(channel), elongation[piece], skin, min_elongation):
-                    continue
-                if len(piece) < settings.min_size or len(piece) < settings.min_fraction * len(members):
-                    continue
-                if len(piece) == int((result[members] == cluster).sum()):
-                    continue  # the whole (remaining) segment is that part already
-                result[piece] = next_id
-                log.info("channel %d segment %d: %d Gaussians in the %s region split off", channel, cluster, len(piece), part)
-                next_id += 1
-    return result.astype(np.int32)
+    if len(parts) != len(channels):
+        return channels.copy(), clusters.copy()
+    keys = channels.astype(np.int64) * (int(clusters.max(initial=0)) + 2) + clusters
+    on_skin = parts == SKIN
+    skin_segments = [k for k in np.unique(keys[clusters != NOISE]) if on_skin[keys == k].mean() >= settings.skin_share]
+    on_skin_segment = np.isin(keys, skin_segments)
+    out_channels, out_clusters = channels.copy(), clusters.copy()
+    next_id = {int(c): int(clusters[channels == c].max(initial=NOISE)) + 1 for c in np.unique(channels)}
+    for part in settings.parts:
+        take = (parts == part) & (clusters != NOISE)
+        if part in strand_parts:
+            take &= ~on_skin_segment
+        if take.sum() < settings.min_size:
+            continue
+        values, counts = np.unique(channels[take], return_counts=True)
+        channel = int(values[np.argmax(counts)])
+        out_channels[take], out_clusters[take] = channel, next_id[channel]
+        next_id[channel] += 1
+        sources = {int(v): int(c) for v, c in zip(values, counts, strict=True)}
+        log.info("%d Gaussians in the %s region make one segment (from channels %s)", take.sum(), part, sources)
+    return out_channels, out_clusters
 
 
-def gaussian_parts(binding: np.ndarray | None, rig, region_names: dict[str, str]) -> np.ndarray:
-    """The part name the region of each Gaussian's bound face maps to ('' where none, or without regions)."""
-    if binding is None or rig is None or not rig.regions:
-        return np.full(0 if binding is None else len(binding), "", dtype=object)
-    face_parts = np.array([region_names.get(r, "") for r in rig.face_region_labels()], dtype=object)
-    return face_parts[np.asarray(binding, dtype=np.int64)]
+def part_names(regions: np.ndarray | None, region_names: dict[str, str]) -> np.ndarray:
+    """The part name each Gaussian's region maps to ('' where none maps, or the avatar has no regions)."""
+    if regions is None:
+        return np.empty(0, dtype=object)
+    return np.array([region_names.get(str(r), "") for r in regions], dtype=object)

@@ -25,7 +25,9 @@ def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline)
     merged = AvatarPLYDataset(filepath=str(out / "point_cloud.ply"), version=latest).load()
     rig = RigDataset(filepath=str(out / "rig.npz"), version=latest).load()
     target = AvatarPLYDataset(filepath=str(project / "data" / "01_raw" / "avatars" / "tiny_01" / "point_cloud.ply")).load()
-    check = json.loads((project / "data" / "08_reporting" / "swaps" / name / "ground_truth_check.json").read_text())
+    (version,) = [p.name for p in (out / "point_cloud.ply").iterdir()]
+    pictures = project / "data" / "08_reporting" / "swaps" / name / version  # one folder per run, the model outputs' version
+    check = json.loads((pictures / "ground_truth_check.json").read_text())
     assert check["names"] == ["beard"] and check["transferred"] > 100
     assert len(merged) == len(target) - check["removed"] + check["transferred"]
     landed = np.isin(merged[gt.BINDING].to_numpy()[-check["transferred"] :], rig.regions["beard_zone"]).mean()
@@ -33,12 +35,12 @@ def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline)
     world = globalize(merged, rig, 2)  # an ordinary rigged avatar: it animates with the target's rig
     assert np.isfinite(world[gt.POSITION].to_numpy()).all()
     assert gt.BINDING not in AvatarPLYDataset(filepath=str(out / "global.ply"), version=latest).load().columns
-    pictures = project / "data" / "08_reporting" / "swaps" / name
     with Image.open(pictures / "animation.gif") as gif:
         assert gif.n_frames == rig.num_timesteps
     assert (pictures / "before_after.png").stat().st_size > 1000
     run_pipeline("swap", swap={"source": "tiny_00", "segments": ["beard"], "target": "tiny_01"})
     assert len(list((out / "point_cloud.ply").iterdir())) == 2  # the earlier result is kept
+    assert len(list(pictures.parent.iterdir())) == 2 and (pictures / "before_after.png").exists()  # and its pictures
     with KedroSession.create(project_path=project) as session:  # the catalog serves it as an avatar
         catalog = session.load_context().catalog
         edited = catalog.load(f"swap_{name}.point_cloud")

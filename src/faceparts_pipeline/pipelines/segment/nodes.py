@@ -14,12 +14,12 @@ from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.render.framing import cameras_from_params
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.segment.catalog import build_catalog, elongation
+from faceparts_pipeline.segment.catalog import build_catalog
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE, cluster_channels, clustering_options
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS, gaussian_features, normalized_positions
 from faceparts_pipeline.segment.model import DisentanglerConfig
-from faceparts_pipeline.segment.region_split import SplitSettings, gaussian_parts, split_by_regions
+from faceparts_pipeline.segment.region_split import SplitSettings, part_names, split_by_regions
 from faceparts_pipeline.segment.scores import segmentation_scores
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
@@ -85,7 +85,12 @@ def _timestep_of(global_gaussians: pd.DataFrame, rig: Rig) -> int:
 
 
 def cluster_segments(
-    global_gaussians: pd.DataFrame, channels: pd.DataFrame, rig: Rig | None, gaussians: pd.DataFrame, params: dict[str, Any]
+    global_gaussians: pd.DataFrame,
+    channels: pd.DataFrame,
+    rig: Rig | None,
+    gaussians: pd.DataFrame,
+    gaussian_regions: pd.DataFrame,
+    params: dict[str, Any],
 ) -> pd.DataFrame:
     """Cluster inside each channel (``segment.dbscan.method``; surface needs the rig and the binding).
 
@@ -103,30 +108,39 @@ def cluster_segments(
         faces=None if rig is None else rig.faces,
         vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
     )
-    cluster = result.cluster
+    channel, cluster = result.channel, result.cluster
     split = params.get("split") or {}
-    if split.get("enabled", True) and rig is not None and rig.regions and binding is not None:
+    if split.get("enabled", False):
         semantic = params["semantic"]
-        cluster = split_by_regions(
-            result.channel,
+        channel, cluster = split_by_regions(
+            channel,
             cluster,
-            gaussian_parts(binding, rig, semantic["regions"]),
-            elongation(global_gaussians),
+            part_names(_regions_of(gaussian_regions, gaussians), semantic["regions"]),
             set(semantic["strand_parts"]),
-            float(semantic["min_elongation"]),
             SplitSettings(
                 tuple(split.get("parts", SplitSettings.parts)),
-                float(split.get("min_fraction", SplitSettings.min_fraction)),
                 int(params["dbscan"]["min_samples"]),
+                float(split.get("skin_share", SplitSettings.skin_share)),
             ),
         )
-    out = pd.DataFrame({"channel": result.channel, "cluster": cluster, "was_noise": result.was_noise.astype(bool)})
+    out = pd.DataFrame({"channel": channel, "cluster": cluster, "was_noise": result.was_noise.astype(bool)})
     out["eps"] = out["channel"].map(result.eps).astype("float64")
     return out
 
 
+def _regions_of(gaussian_regions: pd.DataFrame, gaussians: pd.DataFrame) -> np.ndarray:
+    """The region of every Gaussian, checked against the avatar's Gaussian count."""
+    if len(gaussian_regions) != len(gaussians):
+        raise ValueError(f"gaussian_regions has {len(gaussian_regions)} rows for {len(gaussians)} Gaussians: rerun find_regions")
+    return gaussian_regions["region"].astype(object).to_numpy()
+
+
 def catalog_segments(
-    gaussians: pd.DataFrame, global_gaussians: pd.DataFrame, clusters: pd.DataFrame, rig: Rig, params: dict[str, Any]
+    gaussians: pd.DataFrame,
+    global_gaussians: pd.DataFrame,
+    clusters: pd.DataFrame,
+    gaussian_regions: pd.DataFrame,
+    params: dict[str, Any],
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, pd.DataFrame]]:
     """Segment table, the segments' local Gaussians, and one global 3DGS PLY table per segment."""
     semantic = params["semantic"]
@@ -135,7 +149,7 @@ def catalog_segments(
         global_gaussians,
         clusters["channel"].to_numpy(),
         clusters["cluster"].to_numpy(),
-        rig,
+        _regions_of(gaussian_regions, gaussians),
         semantic["regions"],
         semantic["strand_parts"],
         float(semantic["min_elongation"]),
@@ -177,7 +191,11 @@ def _was_noise(clusters: pd.DataFrame) -> np.ndarray:
 
 
 def segment_metrics(
-    history: pd.DataFrame, clusters: pd.DataFrame, segments: pd.DataFrame, scores: dict[str, Any] | None = None
+    history: pd.DataFrame,
+    clusters: pd.DataFrame,
+    segments: pd.DataFrame,
+    region_scores: dict[str, float],
+    scores: dict[str, Any] | None = None,
 ) -> dict:
     """What MLflow tracks per avatar: the loss curve, channel usage, segment count, noise, scores."""
     metrics: dict[str, Any] = {
@@ -190,6 +208,8 @@ def segment_metrics(
         metrics[f"channel_usage_{int(channel)}"] = {"value": float(share), "step": 0}
     for channel, eps in clusters.groupby("channel")["eps"].first().dropna().items():
         metrics[f"eps_channel_{int(channel)}"] = {"value": float(eps), "step": 0}
+    for region, iou in region_scores.items():  # landmark regions against the rig's own
+        metrics[f"region_iou_{region}"] = {"value": float(iou), "step": 0}
     if scores:
         metrics["ari_channels"] = {"value": scores["ari_channels"], "step": 0}
         metrics["ari_segments"] = {"value": scores["ari_segments"], "step": 0}

@@ -16,7 +16,9 @@ from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.avatar_inputs import unpack_avatars
+from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.regions import result_from_table, rig_with_regions
 from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
 from faceparts_pipeline.segment.catalog import segments_table
@@ -41,8 +43,10 @@ def plan_transfers(params: dict[str, Any]) -> list[dict[str, Any]]:
         for key in ("source", "segments", "target"):
             if not transfer.get(key):
                 raise ValueError(f"swap transfer {i}: parameter '{key}' is missing ({item})")
-        segments = transfer["segments"]
-        transfer["segments"] = [segments] if isinstance(segments, str) else [str(s) for s in segments]
+        segments = transfer["segments"]  # "mustache+left_eyebrow" (what --params can carry) or a list
+        transfer["segments"] = (
+            [s.strip() for s in segments.split("+") if s.strip()] if isinstance(segments, str) else [str(s) for s in segments]
+        )
         if transfer["source"] == transfer["target"]:
             raise ValueError(f"swap transfer {i}: source and target are both '{transfer['source']}'")
         transfer["name"] = f"{transfer['source']}__{'+'.join(transfer['segments'])}__{transfer['target']}"
@@ -64,7 +68,12 @@ def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> li
         match = segments[(segments["segment_id"] == item) | (segments["name"] == item)]
         if match.empty:
             names = sorted(set(segments["name"]))
-            raise ValueError(f"swap: avatar '{avatar}' has no segment named or numbered '{item}' (names: {names})")
+            raise AvatarInputError(
+                f"{avatar}.segments",
+                "name",
+                f"swap: avatar '{avatar}' has no segment named or numbered '{item}' (names: {names}); several segments "
+                f"go as swap.segments=a+b or `faceparts-pipeline swap --source {avatar} --segments a b --target <avatar>`",
+            )
         ids += match["segment_id"].tolist()
     return list(dict.fromkeys(ids))
 
@@ -74,8 +83,8 @@ def run_transfers(
 ) -> tuple[dict, dict, dict, dict, dict]:
     """Every planned transfer: merged avatar (+ rig), a global PLY, per-triangle changes, a check.
 
-    Model outputs are keyed ``<transfer>/<file>/<version>``, Kedro's own versioned layout, so a
-    rerun keeps the earlier results.
+    Model outputs are keyed ``<transfer>/<file>/<version>``, Kedro's own versioned layout, and the
+    check ``<transfer>/<version>``, so a rerun keeps the earlier results.
     """
     version = generate_timestamp()
     merged_plys, merged_rigs, global_plys, changes, checks = {}, {}, {}, {}, {}
@@ -87,6 +96,7 @@ def run_transfers(
         source, target, name = transfer["source"], transfer["target"], transfer["name"]
         src, tgt = _avatar(avatars, source), _avatar(avatars, target)
         source_rig, target_rig = src["rig"], tgt["rig"]
+        regioned = rig_with_regions(target_rig, result_from_table(tgt["regions"], f"{target}.regions"))
         check_topology(source_rig, target_rig, source, target)
         target_table, segments, members = tgt["point_cloud"], src["segments"], src["segment_gaussians"]
         chosen = _pick_segments(segments, transfer["segments"], source)
@@ -100,7 +110,7 @@ def run_transfers(
         world = globalize(result.merged, rig, timestep).drop(columns=gt.BINDING)
         world.attrs.update({gt.ATTR_FRAME: "global"})
         names = set(segments.set_index("segment_id").loc[chosen, "name"])
-        expected = sorted({r for n in names for r in part_regions.get(n, []) if r in target_rig.regions})
+        expected = sorted({r for n in names for r in part_regions.get(n, []) if r in regioned.regions})
         check = {
             "source": source,
             "target": target,
@@ -111,12 +121,15 @@ def run_transfers(
             "removed": int(result.changes["removed"].sum()),
             "dimmed": int(result.changes["dimmed"].sum()),
             "expected_regions": expected,
-            "landing_fraction": landing_fraction(segment[gt.BINDING].to_numpy(), target_rig, expected) if expected else None,
+            "landing_fraction": landing_fraction(segment[gt.BINDING].to_numpy(), regioned, expected) if expected else None,
             "hair_transplant": bool(transfer["hair_transplant"]),
+            "n": int(transfer["n"]),
+            "o": float(transfer["o"]),
+            "version": version,
         }
         if not expected:
             check["landing_note"] = (
-                f"no landing check: the target has no regions for {sorted(names)} (it has {sorted(target_rig.regions) or 'none'})"
+                f"no landing check: the target has no regions for {sorted(names)} (it has {sorted(regioned.regions) or 'none'})"
             )
         landing = f"{100 * check['landing_fraction']:.1f}% land in {expected}" if expected else check["landing_note"]
         log.info(
@@ -129,28 +142,34 @@ def run_transfers(
         merged_rigs[f"{name}/rig.npz/{version}"] = rig
         global_plys[f"{name}/global.ply/{version}"] = world
         changes[f"{name}/changes.parquet/{version}"] = result.changes
-        checks[name] = check
+        checks[f"{name}/{version}"] = check
     return merged_plys, merged_rigs, global_plys, changes, checks
+
+
+def latest_key(partitions: dict[str, Any], name: str) -> str:
+    """The newest ``<name>/<file>/<version>`` partition key (versions are timestamps: they sort)."""
+    keys = sorted(k for k in partitions if k.split("/")[0] == name)
+    if not keys:
+        raise ValueError(f"swap: no saved result for transfer '{name}'")
+    return keys[-1]
 
 
 def latest_version(partitions: dict[str, Any], name: str) -> Any:
     """The newest ``<name>/<file>/<version>`` partition, loaded."""
-    keys = sorted(k for k in partitions if k.split("/")[0] == name)
-    if not keys:
-        raise ValueError(f"swap: no saved result for transfer '{name}'")
-    value = partitions[keys[-1]]
+    value = partitions[latest_key(partitions, name)]
     return value() if callable(value) else value
 
 
 def draw_transfers(
     plan: list[dict[str, Any]], merged_plys: dict, merged_rigs: dict, params: dict[str, Any], *data: Any, avatar_ids: list[str]
 ) -> tuple[dict[str, PILImage.Image], dict[str, list[PILImage.Image]]]:
-    """Before/after contact sheets and an animation of each edited avatar over the target's motion."""
+    """Before/after contact sheets and an animation of each edited avatar, keyed ``<transfer>/<version>`` like the check."""
     avatars = unpack_avatars(avatar_ids, data)
     sheets, animations = {}, {}
     for transfer in plan:
         name, source, target = transfer["name"], transfer["source"], transfer["target"]
         edited, edited_rig = latest_version(merged_plys, name), latest_version(merged_rigs, name)
+        key = f"{name}/{latest_key(merged_plys, name).split('/')[-1]}"  # the version of the edit drawn
         target_table, target_rig = avatars[target]["point_cloud"], avatars[target]["rig"]
         source_table, source_rig = avatars[source]["point_cloud"], avatars[source]["rig"]
         cameras = cameras_from_params(target_rig, target_table, params)
@@ -168,7 +187,7 @@ def draw_transfers(
             rows += render_grid(lambda t: avatar_splats(target_table, target_rig, t), [t], cams, desc=f"{name} before")
             rows += render_grid(lambda t: avatar_splats(edited, edited_rig, t), [t], cams, desc=f"{name} after")
             labels += [f"before t={t}", f"after t={t}"]
-        sheets[name] = contact_sheet(rows, labels, list(cameras), f"{'+'.join(transfer['segments'])}: {source} -> {target}")
+        sheets[key] = contact_sheet(rows, labels, list(cameras), f"{'+'.join(transfer['segments'])}: {source} -> {target}")
         camera = animation_camera(target_rig, target_table, params)
-        animations[name] = animation_frames(edited, edited_rig, camera, caption=name)
+        animations[key] = animation_frames(edited, edited_rig, camera, caption=name)
     return sheets, animations

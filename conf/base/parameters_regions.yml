@@ -1,0 +1,13 @@
+# Face regions of every avatar (segment pipeline, node find_regions): MediaPipe's face landmarks found on
+# renders of the neutral head, lifted onto the mesh (or the Gaussians of a plain capture) and grown into
+# the region vocabulary (scalp, forehead, brows, eyes, nose, cheeks, mustache/beard zones, lips, ears, neck,
+# clothing, skin). Regions a rig already has (demo heads, FLAME masks) keep priority. They name segments.
+regions:
+  views: {front: [0, 0], left: [25, 0], right: [-25, 0], low: [0, -15]}  # yaw, pitch (degrees) MediaPipe looks from
+  image_size: 512           # pixels of those renders
+  distance: 2.6             # camera distance in head sizes
+  use_rig_regions: true     # false: landmarks only (what the demo heads' region scores measure)
+  rig_region_map: {}        # more rig region names -> vocabulary names (null: leave to the landmarks)
+  rules:                    # the growth rules (regions/grow.py GrowRules); every one measured in eye distances
+    brow_grow: 0.12         # brows grow 0.12 (default 0.06): LAM's landmark brows sit a few mm above the real ones
+  picture_size: 320         # pixels per view of data/08_reporting/<avatar>/regions.png

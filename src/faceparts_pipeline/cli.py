@@ -1,0 +1,206 @@
+"""Project commands: ``swap`` (one transfer, several segments) and Kedro's ``run`` with a clearer ``--params`` error.
+
+Kedro reads ``<package>.cli``: the commands of its ``cli`` group join (and override) ``kedro``'s
+project commands, so ``kedro swap ...`` works too, and ``run`` is what ``kedro run``,
+``faceparts-pipeline`` and ``python -m faceparts_pipeline`` execute.
+
+Kedro's ``--params`` splits at every comma, so a list such as ``swap.segments=[mustache,left_eyebrow]``
+never reaches the project; ``run`` here says so and prints the two forms that work:
+``swap.segments=mustache+left_eyebrow`` and ``faceparts-pipeline swap --segments mustache left_eyebrow``.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import shlex
+from pathlib import Path
+from typing import Any
+
+import click
+from kedro.framework.cli.project import run as _kedro_run
+from kedro.framework.cli.utils import _split_params, env_option
+from kedro.framework.session import KedroSession
+from kedro.framework.startup import bootstrap_project
+from kedro.utils import find_kedro_project
+
+PROG = "faceparts-pipeline"
+# `kedro run --params` key -> `faceparts-pipeline swap` option, for the suggested command
+SWAP_OPTIONS = {
+    "source": "--source",
+    "target": "--target",
+    "strategy": "--strategy",
+    "n": "--n",
+    "o": "--o",
+    "timestep": "--timestep",
+}
+SEGMENT_SEPARATORS = re.compile(r"[+,]")
+
+
+def split_segments(values: list[str] | tuple[str, ...] | str) -> list[str]:
+    """Segment names from ``a b``, ``a+b`` or ``a,b`` (any mix), brackets and quotes dropped, order kept."""
+    items = [values] if isinstance(values, str) else list(values)
+    names = [part.strip(" []'\"") for item in items for part in SEGMENT_SEPARATORS.split(str(item))]
+    return list(dict.fromkeys(n for n in names if n))
+
+
+def swap_command_line(pairs: dict[str, str], segments: list[str]) -> str:
+    """The ``faceparts-pipeline swap`` command equivalent to ``--params`` key=value pairs (placeholders where missing)."""
+    words = [PROG, "swap", "--source", pairs.get("swap.source", "<source>"), "--segments", *segments]
+    words += ["--target", pairs.get("swap.target", "<target>")]
+    for key, option in SWAP_OPTIONS.items():
+        if key not in ("source", "target") and f"swap.{key}" in pairs:
+            words += [option, pairs[f"swap.{key}"]]
+    if str(pairs.get("swap.hair_transplant", "")).lower() == "true":
+        words.append("--hair-transplant")
+    rest = [f"{k}={v}" for k, v in pairs.items() if not k.startswith("swap.")]
+    if rest:
+        words += ["--params", ",".join(rest)]
+    return shlex.join(words)
+
+
+def comma_split_hint(value: str) -> str | None:
+    """Why a ``--params`` string fails Kedro's split at commas, with the commands that work; None when it parses."""
+    items = [item.strip() for item in value.split(",") if item.strip()]
+    pairs: dict[str, str] = {}
+    broken_key: str | None = None
+    broken_value: list[str] = []
+    last_key = ""
+    for item in items:
+        if "=" in item:
+            key, _, val = item.partition("=")
+            pairs[key.strip()] = val.strip()
+            if broken_key is None:
+                last_key = key.strip()
+        elif broken_key is None:
+            if not pairs:
+                return None  # nothing before it: Kedro's own message says it all
+            broken_key = last_key
+            broken_value = [pairs[broken_key], item]
+        else:
+            broken_value.append(item)
+    if broken_key is None:
+        return None
+    written = f"{broken_key}={','.join(broken_value)}"
+    head = (
+        f"Kedro's --params splits at every comma, so `{written}` arrived as `{broken_key}={broken_value[0]}` "
+        f"and the stray item(s) {', '.join(f'`{v}`' for v in broken_value[1:])}."
+    )
+    if broken_key != "swap.segments":
+        return f"{head} Pass a list value in conf/local/parameters.yml (or parameters_<pipeline>.yml) instead."
+    segments = split_segments(broken_value)
+    joined = ",".join(f"{k}={'+'.join(segments) if k == 'swap.segments' else v}" for k, v in pairs.items())
+    return (
+        f"{head} Join several segments with '+':\n"
+        f'  kedro run --pipeline=swap --params "{joined}"\n'
+        f"or use the project command:\n  {swap_command_line(pairs, segments)}"
+    )
+
+
+def split_params(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    """Kedro's ``--params`` parser, failing with :func:`comma_split_hint` where it would cut a list at its commas."""
+    if isinstance(value, str):
+        hint = comma_split_hint(value)
+        if hint:
+            raise click.BadParameter(hint, ctx=ctx, param=param)
+    return _split_params(ctx, param, value)
+
+
+def _run_command() -> click.Command:
+    """Kedro's own ``run`` command, its ``--params`` parsed by :func:`split_params`."""
+    command = copy.copy(_kedro_run)
+    command.params = [copy.copy(p) for p in _kedro_run.params]
+    options = [p for p in command.params if p.name == "params"]
+    if len(options) != 1:
+        raise RuntimeError("kedro's run command has no --params option any more: update faceparts_pipeline.cli")
+    options[0].callback = split_params
+    return command
+
+
+@click.group(name=PROG)
+def cli() -> None:
+    """faceparts-pipeline: `run` the Kedro pipelines (the default command), `swap` parts between avatars."""
+
+
+run = _run_command()
+cli.add_command(run, "run")
+
+
+class _SegmentsCommand(click.Command):
+    """A command whose ``--segments`` takes every value up to the next option (``--segments a b``)."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        out, greedy = [], False
+        for arg in args:
+            if arg == "--segments":
+                greedy = True
+                continue
+            if arg.startswith("-"):
+                greedy = False
+            out += ["--segments", arg] if greedy else [arg]
+        return super().parse_args(ctx, out)
+
+
+@cli.command(cls=_SegmentsCommand)
+@click.option("--source", required=True, help="Avatar the segments come from (an id under `avatars`).")
+@click.option(
+    "--segments",
+    multiple=True,
+    required=True,
+    help="Segment names or ids, several after one --segments (`--segments mustache left_eyebrow`; `a+b` works too).",
+)
+@click.option("--target", required=True, help="Avatar that receives them.")
+@click.option("--strategy", type=click.Choice(["replacement", "overlap"]), default=None, help="Default: swap.strategy.")
+@click.option(
+    "--n",
+    "n",
+    type=click.IntRange(min=0),
+    default=None,
+    help="replacement: more than n segment Gaussians in a triangle drop the target's own.",
+)
+@click.option(
+    "--o",
+    "o",
+    type=click.FloatRange(0.0, 1.0),
+    default=None,
+    help="overlap: opacity factor of the target's Gaussians in receiving triangles.",
+)
+@click.option(
+    "--hair-transplant", is_flag=True, default=None, help="Also move the target mesh under the segment to the source's shape."
+)
+@click.option(
+    "--timestep", type=click.IntRange(min=0), default=None, help="Timestep of the global PLY for viewers (default: neutral)."
+)
+@env_option
+@click.option("--params", type=click.UNPROCESSED, default="", callback=split_params, help="Other parameters, as for `kedro run`.")
+def swap(
+    source: str,
+    segments: tuple[str, ...],
+    target: str,
+    strategy: str | None,
+    n: int | None,
+    o: float | None,
+    hair_transplant: bool | None,
+    timestep: int | None,
+    env: str | None,
+    params: dict[str, Any],
+) -> dict[str, Any]:
+    """Transplant SEGMENTS of SOURCE onto TARGET: `kedro run --pipeline=swap` with these as `swap.*` parameters."""
+    names = split_segments(segments)
+    if not names:
+        raise click.BadParameter("expected at least one segment name or id", param_hint="--segments")
+    chosen = {"strategy": strategy, "n": n, "o": o, "hair_transplant": hair_transplant, "timestep": timestep}
+    runtime = dict(params or {})
+    runtime["swap"] = {
+        **(runtime.get("swap") or {}),
+        "source": source,
+        "segments": names,
+        "target": target,
+        **{k: v for k, v in chosen.items() if v is not None},
+    }
+    project_path = find_kedro_project(Path.cwd())
+    if project_path is None:
+        raise click.UsageError(f"no Kedro project here ({Path.cwd()}): run `{PROG} swap` inside the project folder")
+    bootstrap_project(project_path)
+    with KedroSession.create(project_path=project_path, env=env, runtime_params=runtime) as session:
+        return session.run(pipeline_names=["swap"])

@@ -1,0 +1,132 @@
+"""Thin nodes over :mod:`faceparts_pipeline.regions`: find an avatar's regions, hand them to the rig, score them.
+
+Parameters (all optional), e.g. under ``segment.regions``::
+
+    views: {front: [0, 0], left: [25, 0], right: [-25, 0], low: [0, -15]}  # yaw, pitch (degrees)
+    image_size: 512          # pixels of the renders MediaPipe looks at
+    distance: 2.6            # camera distance in head sizes
+    use_rig_regions: true    # the rig's own regions (demo, FLAME masks) keep priority
+    rig_region_map: {}       # more rig region names -> vocabulary names (null: leave to the landmarks)
+    rules: {}                # GrowRules overrides, e.g. {brow_thickness: 0.2}
+    picture_size: 320        # pixels per view of the regions picture
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from PIL import Image as PILImage
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.regions import (
+    REGIONS,
+    RIG_REGION_MAP,
+    GrowRules,
+    face_areas,
+    find_regions,
+    gaussian_regions,
+    region_iou,
+    regions_picture,
+    regions_table,
+    result_from_table,
+    rig_with_regions,
+)
+from faceparts_pipeline.rig import Rig
+
+log = logging.getLogger(__name__)
+_KEYS = {"views", "image_size", "distance", "use_rig_regions", "rig_region_map", "rules", "picture_size"}
+
+
+def _settings(params: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Validated region parameters; errors name the parameter and what it should hold."""
+    params = dict(params or {})
+    unknown = set(params) - _KEYS
+    if unknown:
+        raise ValueError(f"regions parameters: unknown key(s) {sorted(unknown)}; expected some of {sorted(_KEYS)}")
+    fields = {f.name for f in dataclasses.fields(GrowRules)}
+    rules = dict(params.get("rules") or {})
+    if set(rules) - fields:
+        raise ValueError(
+            f"regions parameter 'rules': unknown rule(s) {sorted(set(rules) - fields)}; expected some of {sorted(fields)}"
+        )
+    extra = dict(params.get("rig_region_map") or {})
+    bad = {k: v for k, v in extra.items() if v is not None and v not in REGIONS}
+    if bad:
+        raise ValueError(f"regions parameter 'rig_region_map': expected region names from {list(REGIONS)} or null, found {bad}")
+    views = params.get("views")
+    if views is not None and (not isinstance(views, Mapping) or not views or any(len(v) != 2 for v in views.values())):
+        raise ValueError(f"regions parameter 'views': expected {{name: [yaw, pitch]}}, found {views!r}")
+    return {
+        "views": {str(k): (float(v[0]), float(v[1])) for k, v in views.items()} if views else None,
+        "size": int(params.get("image_size", 512)),
+        "distance": float(params.get("distance", 2.6)),
+        "use_rig_regions": bool(params.get("use_rig_regions", True)),
+        "region_map": {**RIG_REGION_MAP, **extra},
+        "rules": GrowRules(**{k: float(v) for k, v in rules.items()}),
+        "picture_size": int(params.get("picture_size", 320)),
+    }
+
+
+def find_avatar_regions(
+    point_cloud: pd.DataFrame, rig: Rig | None, params: Mapping[str, Any] | None = None
+) -> tuple[pd.DataFrame, pd.DataFrame, PILImage.Image]:
+    """Regions of one avatar (per face of a rigged avatar, per Gaussian of a plain capture), the region of every
+    Gaussian (by position for those far from their bound face: LAM's hair and shoulders), and their picture."""
+    s = _settings(params)
+    result = find_regions(
+        point_cloud,
+        rig,
+        views=s["views"],
+        size=s["size"],
+        distance=s["distance"],
+        rules=s["rules"],
+        region_map=s["region_map"],
+        use_rig_regions=s["use_rig_regions"],
+    )
+    avatar = point_cloud.attrs.get(gt.ATTR_AVATAR, "avatar")
+    picture = regions_picture(point_cloud, rig, result, size=s["picture_size"], title=f"{avatar}: regions")
+    per_gaussian = pd.DataFrame(
+        {
+            "gaussian": np.arange(len(point_cloud), dtype=np.int64),
+            "region": pd.Categorical(gaussian_regions(point_cloud, result, by_position=True), categories=list(REGIONS)),
+        }
+    )
+    return regions_table(result), per_gaussian, picture
+
+
+def rig_with_avatar_regions(rig: Rig | None, regions: pd.DataFrame) -> Rig | None:
+    """The rig carrying the found regions (so the catalog names segments by them); a plain capture has none."""
+    if rig is None:
+        return None
+    result = result_from_table(regions, "regions table")
+    if result.kind != "face":
+        raise ValueError(f"regions table: expected one row per rig face ('face' column), found '{result.kind}' rows")
+    return rig_with_regions(rig, result.labels)
+
+
+def region_scores(regions: pd.DataFrame, rig: Rig | None) -> dict[str, float]:
+    """:func:`score_avatar_regions` as ``{region: IoU}`` for the JSON report and MLflow (empty without rig regions)."""
+    table = score_avatar_regions(regions, rig)
+    return {str(r): float(v) for r, v in zip(table["region"], table["iou"], strict=True)}
+
+
+def score_avatar_regions(regions: pd.DataFrame, rig: Rig | None) -> pd.DataFrame:
+    """Area-weighted IoU of the landmark regions against the rig's own regions, per region the rig has (empty where
+    it has none): how well the landmarks would do without them."""
+    columns = ["region", "iou"]
+    if rig is None or not rig.regions:
+        return pd.DataFrame(columns=columns)
+    result = result_from_table(regions, "regions table")
+    from_rig = result.origin == "rig"
+    if result.kind != "face" or not from_rig.any():
+        return pd.DataFrame(columns=columns)
+    own = np.where(from_rig, result.labels, "skin")  # the rig's regions (sides already checked), the rest skin
+    names = [n for n in REGIONS if (result.labels[from_rig] == n).any()]
+    scores = region_iou(result.landmark_labels, own, face_areas(rig), names)
+    log.info("regions: landmark regions vs the rig's own, IoU %s", {k: round(v, 2) for k, v in scores.items()})
+    return pd.DataFrame({"region": list(scores), "iou": list(scores.values())})

@@ -1,0 +1,80 @@
+"""The two real LAM heads of ../shared/realdata through segment, swap and evaluate (tiny settings).
+
+The archives are not the project's: they are linked into the throwaway project as ``make realdata``
+links them, with their hand-made ground truth. Skipped, with the reason, where ../shared is absent.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from PIL import Image
+
+from tests.pipelines.conftest import PROJECT_ROOT
+
+REALDATA = PROJECT_ROOT.parent / "shared" / "realdata"
+HEADS = ("lam_nyx", "lam_p2-1")
+GROUND_TRUTH = PROJECT_ROOT / "ground_truth" / "real_heads"
+
+
+def _shows_a_head(path, min_share: float = 0.05) -> float:
+    """Share of the picture's pixels that are not the white background (a blank frame has none)."""
+    pixels = np.asarray(Image.open(path).convert("RGB")).astype(np.int16)
+    share = float((pixels < 235).any(axis=-1).mean())
+    assert share > min_share, f"{path}: {share:.3f} of the pixels differ from the background"
+    return share
+
+
+@pytest.fixture
+def real_heads(project):
+    if not all((REALDATA / f"{h}.zip").exists() for h in HEADS):
+        pytest.skip(
+            f"real LAM heads not available: {REALDATA} holds no lam_nyx.zip / lam_p2-1.zip (they ship beside the project)"
+        )
+    raw = project / "data" / "01_raw" / "avatars"
+    for head in HEADS:
+        (raw / head).mkdir(parents=True)
+        (raw / head / f"{head}.zip").symlink_to(REALDATA / f"{head}.zip")
+        (raw / head / "arkit_clip.json").symlink_to(REALDATA / "arkit_clip.json")
+        shutil.copy(GROUND_TRUTH / f"{head}.parquet", raw / head / "ground_truth.parquet")
+    local = project / "conf" / "local"
+    (local / "parameters.yml").write_text(yaml.safe_dump({"avatars": list(HEADS)}))
+    (local / "globals.yml").write_text(yaml.safe_dump({"lam": {"clip": None, "timesteps": 6}}))
+    (local / "parameters_regions.yml").write_text(yaml.safe_dump({"regions": {"image_size": 384, "picture_size": 96}}))
+    return project
+
+
+def test_real_heads_are_segmented_named_transplanted_and_evaluated(real_heads, run_pipeline):
+    project = real_heads
+    run_pipeline("segment")
+    report = project / "data" / "08_reporting"
+    names = {}
+    for head in HEADS:
+        segments = pd.read_parquet(next((project / "data" / "07_model_output" / head / "segments.parquet").iterdir()))
+        names[head] = set(segments["name"])
+        assert {"left_eye", "right_eye", "lips"} <= names[head], (head, names[head])  # named from the face's regions
+        assert "skin" in names[head] and "hair" in names[head]
+        scores = json.loads((report / head / "segmentation_scores.json").read_text())
+        assert {"hair", "left_eye", "right_eye", "lips"} <= set(scores["best_iou"])  # scored against the ground truth
+        for picture in ("segments.png", "regions.png"):
+            _shows_a_head(report / head / picture)
+    source, target = "lam_p2-1", "lam_nyx"
+    run_pipeline("swap", swap={"source": source, "segments": ["hair"], "target": target, "hair_transplant": True})
+    (transfer,) = [p for p in (report / "swaps").iterdir() if p.name.startswith(f"{source}__hair__")]
+    (run,) = list(transfer.iterdir())
+    _shows_a_head(run / "before_after.png")
+    check = json.loads((run / "ground_truth_check.json").read_text())
+    assert check["transferred"] > 500 and check["expected_regions"] == ["scalp"]
+    assert check["landing_fraction"] > 0.3  # LAM hangs much of the hair off faces round the scalp (measured 0.43)
+    run_pipeline("evaluate", evaluate={"image_size": 224, "timesteps": 2, "views": {"front": [0.0, 0.0], "left": [30.0, 0.0]}})
+    frames = pd.read_parquet(next((project / "data" / "07_model_output" / "evaluation" / "frame_scores.parquet").iterdir()))
+    assert len(frames) and {"eyes"} <= set(frames["class"])
+    missed = (~frames["face_found_original"] | ~frames["face_found_edited"]).mean()
+    assert missed < 0.1, f"{missed:.0%} of the evaluation frames had no face"
+    renders = list((project / "data" / "07_model_output" / "evaluation" / "renders").rglob("*.png"))
+    assert renders and all(_shows_a_head(p, 0.2) for p in renders[:6])
