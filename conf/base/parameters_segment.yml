@@ -57,13 +57,12 @@ segment:
     noise: attach
   # DEPARTURE: the Gaussians of each of `parts`' face region (the rig's regions, or the landmark regions)
   # become one segment, gathered from whatever segments and channels clustering put them in; strand parts
-  # (brows, beard, mustache) only from segments that are not mostly skin (skin_share of their Gaussians on
-  # skin regions), so a beardless chin stays skin. Real heads need it: brows run into the hairline and a
+  # (brows, beard, mustache) only from channels other than the skin's (the channel with the largest share of
+  # its Gaussians on skin regions), so a beardless chin stays skin. Real heads need it: brows run into the hairline and a
   # goatee into the sideburns over the surface itself, lips are skin-coloured, an eye spans channels.
   split:
     enabled: true
     parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard, clothing]
-    skin_share: 0.5
   # rig region -> part name; a strand part must look like strands: elongated splats (median longest /
   # second axis >= min_elongation), or a channel that does not carry the skin (real captures' brows are not elongated)
   semantic:

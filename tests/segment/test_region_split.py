@@ -6,7 +6,7 @@ import numpy as np
 
 from faceparts_pipeline.segment.catalog import UNNAMED, semantic_name
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.region_split import SplitSettings, looks_like_strands, skin_channels, split_by_regions
+from faceparts_pipeline.segment.region_split import SplitSettings, looks_like_strands, skin_channel, split_by_regions
 
 STRANDS = {"hair", "left_eyebrow", "right_eyebrow", "beard", "mustache"}
 SETTINGS = SplitSettings(min_size=5)
@@ -53,12 +53,15 @@ def test_small_pieces_are_left_alone_and_no_regions_change_nothing():
     assert (same == clusters).all() and (same_channels == channels).all()
 
 
-def test_skin_channels_and_strand_rule():
+def test_skin_channel_and_strand_rule():
     channels, _, parts = _case()
-    assert skin_channels(channels, parts) == {0}
-    assert skin_channels(channels, np.full(len(parts), "", object)) == set()
-    assert looks_like_strands(1, np.ones(5), {0}, 2.0) and not looks_like_strands(0, np.ones(5), {0}, 2.0)
-    assert looks_like_strands(0, np.full(5, 3.0), {0}, 2.0)
+    assert skin_channel(channels, parts) == 0
+    assert skin_channel(channels, np.full(len(parts), "", object)) is None
+    # skin under the hair counts for neither: a channel of scalp skin and beard zone is not the skin's
+    under_hair = np.array(["hair"] * 50 + ["skin"] * 10 + ["beard"] * 40 + ["skin"] * 30, dtype=object)
+    assert skin_channel(np.array([0] * 60 + [1] * 70), under_hair) == 0
+    assert looks_like_strands(1, np.ones(5), 0, 2.0) and not looks_like_strands(0, np.ones(5), 0, 2.0)
+    assert looks_like_strands(0, np.full(5, 3.0), 0, 2.0)
 
 
 def test_names_come_from_regions_and_an_unexplained_segment_is_never_skin():

@@ -11,7 +11,7 @@ import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.region_split import looks_like_strands, part_names, skin_channels
+from faceparts_pipeline.segment.region_split import looks_like_strands, part_names, skin_channel
 
 UNNAMED = "segment"  # the name of a segment that no region explains
 SEGMENT_COLUMNS = [
@@ -84,7 +84,7 @@ def build_catalog(
     keep = clusters != NOISE
     regions = None if regions is None else np.asarray(regions, dtype=object)
     parts = part_names(regions, region_names)
-    skin = skin_channels(channels, parts) if regions is not None else set()
+    skin = skin_channel(channels, parts) if regions is not None else None
     xyz = global_[gt.POSITION].to_numpy()
     stretch = elongation(global_)
     rows = []

@@ -6,7 +6,7 @@ several channels (iris, sclera, lashes). Clustering inside a channel cannot cut 
 the face regions (landmark-derived, or the rig's own) say where each part may lie. For every *split
 part* (brows, eyes, lips, mustache, beard, clothing) the Gaussians of its region become one segment,
 gathered from every segment and channel they were clustered into; strand parts (brows, beard,
-mustache) only from segments that are not mostly skin, so the skin of a beardless chin stays skin.
+mustache) only from channels other than the skin's, so the skin of a beardless chin stays skin.
 What is left of each segment keeps its id.
 """
 
@@ -29,24 +29,31 @@ class SplitSettings:
 
     parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard", "clothing")
     min_size: int = 10  # Gaussians
-    skin_share: float = 0.5  # a segment (or channel) with at least this share of its Gaussians on skin regions is skin
 
 
-def skin_channels(channels: np.ndarray, part_of_gaussian: np.ndarray, share: float = 0.5) -> set[int]:
-    """Channels whose Gaussians lie mostly on skin regions (forehead, cheeks, nose, neck, ears)."""
+def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, hair: str = "hair") -> int | None:
+    """The channel that carries the skin: the largest share of its Gaussians on skin regions (forehead, cheeks,
+    nose, neck, ears), not counting those on the scalp (skin under hair counts for neither). None without regions."""
     channels = np.asarray(channels)
-    on_skin = np.asarray(part_of_gaussian, dtype=object) == SKIN
-    return {int(c) for c in np.unique(channels) if on_skin[channels == c].mean() >= share}
+    parts = np.asarray(part_of_gaussian, dtype=object)
+    shares = {}
+    for c in np.unique(channels):
+        mine = (channels == c) & (parts != hair)
+        if mine.sum():
+            shares[int(c)] = float((parts[mine] == SKIN).mean())
+    if not shares or max(shares.values()) == 0:
+        return None
+    return max(shares, key=shares.get)
 
 
-def looks_like_strands(channel: int, elongation: np.ndarray, skin: set[int], min_elongation: float) -> bool:
+def looks_like_strands(channel: int, elongation: np.ndarray, skin: int | None, min_elongation: float) -> bool:
     """Whether a segment may be a strand part (hair, brows, beard): elongated splats, or not a skin channel.
 
     Procedural strands are long thin splats; on real captures a brow or a goatee is no more elongated
     than skin, but the bottleneck gives it another channel than the skin around it.
     """
     elongated = len(elongation) > 0 and float(np.median(elongation)) >= min_elongation
-    return elongated or (bool(skin) and channel not in skin)
+    return elongated or (skin is not None and channel != skin)
 
 
 def split_by_regions(
@@ -66,16 +73,13 @@ def split_by_regions(
     parts = np.asarray(part_of_gaussian, dtype=object)
     if len(parts) != len(channels):
         return channels.copy(), clusters.copy()
-    keys = channels.astype(np.int64) * (int(clusters.max(initial=0)) + 2) + clusters
-    on_skin = parts == SKIN
-    skin_segments = [k for k in np.unique(keys[clusters != NOISE]) if on_skin[keys == k].mean() >= settings.skin_share]
-    on_skin_segment = np.isin(keys, skin_segments)
+    skin = skin_channel(channels, parts)
     out_channels, out_clusters = channels.copy(), clusters.copy()
     next_id = {int(c): int(clusters[channels == c].max(initial=NOISE)) + 1 for c in np.unique(channels)}
     for part in settings.parts:
         take = (parts == part) & (clusters != NOISE)
-        if part in strand_parts:
-            take &= ~on_skin_segment
+        if part in strand_parts and skin is not None:
+            take &= channels != skin
         if take.sum() < settings.min_size:
             continue
         values, counts = np.unique(channels[take], return_counts=True)

@@ -17,36 +17,13 @@ from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.catalog import build_catalog
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE, cluster_channels, clustering_options
-from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS, gaussian_features, normalized_positions
+from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS
 from faceparts_pipeline.segment.model import DisentanglerConfig
 from faceparts_pipeline.segment.region_split import SplitSettings, part_names, split_by_regions
 from faceparts_pipeline.segment.scores import segmentation_scores
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
 log = logging.getLogger(__name__)
-
-
-def globalize_avatar(gaussians: pd.DataFrame, rig: Rig | None, params: dict[str, Any]) -> pd.DataFrame:
-    """Gaussians in world space at ``params['timestep']`` (null: the rig's neutral timestep).
-
-    A plain 3DGS capture (no binding, no rig) is already global: it passes through unchanged.
-    """
-    if rig is None:
-        return globalize(gaussians, None, 0)
-    timestep = params.get("timestep")
-    timestep = rig.neutral_timestep if timestep is None else int(timestep)
-    if not 0 <= timestep < rig.num_timesteps:
-        raise ValueError(f"segment parameter 'timestep': expected 0..{rig.num_timesteps - 1} or null, found {timestep}")
-    return globalize(gaussians, rig, timestep)
-
-
-def build_features(global_gaussians: pd.DataFrame) -> pd.DataFrame:
-    """Normalised centres (u, v, w) and the 56 targets, one row per Gaussian."""
-    xyz = normalized_positions(global_gaussians)
-    targets = gaussian_features(global_gaussians)
-    table = pd.DataFrame(np.concatenate([xyz, targets], axis=1), columns=INPUT_COLUMNS + FEATURE_NAMES)
-    table.attrs = {gt.ATTR_AVATAR: global_gaussians.attrs.get(gt.ATTR_AVATAR, "")}
-    return table
 
 
 def _split(features: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -117,11 +94,7 @@ def cluster_segments(
             cluster,
             part_names(_regions_of(gaussian_regions, gaussians), semantic["regions"]),
             set(semantic["strand_parts"]),
-            SplitSettings(
-                tuple(split.get("parts", SplitSettings.parts)),
-                int(params["dbscan"]["min_samples"]),
-                float(split.get("skin_share", SplitSettings.skin_share)),
-            ),
+            SplitSettings(tuple(split.get("parts", SplitSettings.parts)), int(params["dbscan"]["min_samples"])),
         )
     out = pd.DataFrame({"channel": channel, "cluster": cluster, "was_noise": result.was_noise.astype(bool)})
     out["eps"] = out["channel"].map(result.eps).astype("float64")

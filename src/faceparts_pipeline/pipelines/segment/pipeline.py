@@ -5,6 +5,7 @@ from __future__ import annotations
 from kedro.pipeline import Pipeline, node, pipeline
 
 from faceparts_pipeline.pipelines.segment import nodes, region_nodes
+from faceparts_pipeline.segment.inputs import build_features, globalize_avatar
 
 
 def _template(with_scores: bool) -> Pipeline:
@@ -16,8 +17,8 @@ def _template(with_scores: bool) -> Pipeline:
             name="find_regions",
         ),
         node(region_nodes.region_scores, ["regions", "rig"], "region_scores", name="score_regions"),
-        node(nodes.globalize_avatar, ["point_cloud", "rig", "params:segment"], "global_gaussians", name="globalize"),
-        node(nodes.build_features, "global_gaussians", "features", name="build_features"),
+        node(globalize_avatar, ["point_cloud", "rig", "params:segment"], "global_gaussians", name="globalize"),
+        node(build_features, "global_gaussians", "features", name="build_features"),
         node(nodes.train_model, ["features", "params:segment"], ["disentangler", "training_history"], name="train_disentangler"),
         node(nodes.label_gaussians, ["disentangler", "features"], "channels", name="label"),
         node(

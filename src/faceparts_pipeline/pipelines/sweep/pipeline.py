@@ -1,11 +1,11 @@
-"""The sweep pipeline: per avatar namespace, reusing the segment pipeline's features."""
+"""The sweep pipeline: per avatar namespace, with the same world-space Gaussians and features as segment."""
 
 from __future__ import annotations
 
 from kedro.pipeline import Pipeline, node, pipeline
 
-from faceparts_pipeline.pipelines.segment import nodes as segment_nodes
 from faceparts_pipeline.pipelines.sweep import nodes
+from faceparts_pipeline.segment.inputs import build_features, globalize_avatar
 
 
 def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pipeline:
@@ -18,10 +18,8 @@ def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pi
         )
         template = Pipeline(
             [
-                node(
-                    segment_nodes.globalize_avatar, ["point_cloud", "rig", "params:segment"], "global_gaussians", name="globalize"
-                ),
-                node(segment_nodes.build_features, "global_gaussians", "features", name="build_features"),
+                node(globalize_avatar, ["point_cloud", "rig", "params:segment"], "global_gaussians", name="globalize"),
+                node(build_features, "global_gaussians", "features", name="build_features"),
                 node(nodes.sweep_cells, inputs, ["sweep_cells", "sweep_labels"], name="sweep_cells"),
                 node(nodes.draw_sweep, ["point_cloud", "rig", "sweep_labels", "params:render"], "sweep_sheet", name="draw_sweep"),
             ]

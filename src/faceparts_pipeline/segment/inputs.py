@@ -1,0 +1,39 @@
+"""What the disentangler reads: the avatar in world space at one timestep, and its feature table.
+
+Shared by the segment and sweep pipelines (each pipeline's nodes stay its own).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS, gaussian_features, normalized_positions
+
+
+def globalize_avatar(gaussians: pd.DataFrame, rig: Rig | None, params: dict[str, Any]) -> pd.DataFrame:
+    """Gaussians in world space at ``params['timestep']`` (null: the rig's neutral timestep).
+
+    A plain 3DGS capture (no binding, no rig) is already global: it passes through unchanged.
+    """
+    if rig is None:
+        return globalize(gaussians, None, 0)
+    timestep = params.get("timestep")
+    timestep = rig.neutral_timestep if timestep is None else int(timestep)
+    if not 0 <= timestep < rig.num_timesteps:
+        raise ValueError(f"segment parameter 'timestep': expected 0..{rig.num_timesteps - 1} or null, found {timestep}")
+    return globalize(gaussians, rig, timestep)
+
+
+def build_features(global_gaussians: pd.DataFrame) -> pd.DataFrame:
+    """Normalised centres (u, v, w) and the 56 targets, one row per Gaussian."""
+    xyz = normalized_positions(global_gaussians)
+    targets = gaussian_features(global_gaussians)
+    table = pd.DataFrame(np.concatenate([xyz, targets], axis=1), columns=INPUT_COLUMNS + FEATURE_NAMES)
+    table.attrs = {gt.ATTR_AVATAR: global_gaussians.attrs.get(gt.ATTR_AVATAR, "")}
+    return table
