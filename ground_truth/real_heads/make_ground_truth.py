@@ -34,6 +34,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.demo.avatars import GROUND_TRUTH_PARTS
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
@@ -47,18 +48,7 @@ HERE = Path(__file__).resolve().parent
 PROJECT = HERE.parents[1]
 POLYGONS = HERE / "polygons"
 HEADS = {"lam_nyx": "lam_nyx.zip", "lam_p2-1": "lam_p2-1.zip"}
-PARTS = (
-    "skin",
-    "hair",
-    "clothing",
-    "left_eyebrow",
-    "right_eyebrow",
-    "left_eye",
-    "right_eye",
-    "lips",
-    "beard",
-    "mustache",
-)
+PARTS = tuple(GROUND_TRUTH_PARTS)  # the demo heads' part vocabulary
 KEEP = "keep"  # a fine view's vote for "leave the coarse label"
 IGNORE = "ignore"  # a polygon where the view has no say (it cannot tell, e.g. neck from collar, brows seen edge-on)
 MIN_SEEN = 0.1  # a Gaussian of which no view shows at least this share is "seen in no view"

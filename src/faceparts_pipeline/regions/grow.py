@@ -31,29 +31,12 @@ from matplotlib.path import Path as PolygonPath
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from faceparts_pipeline.demo.regions import REGION_ORDER
 from faceparts_pipeline.regions.landmarks import landmark_indices, landmark_sets
 from faceparts_pipeline.regions.lift import LiftedLandmarks, Surface
 
-# assignment order: a later region takes an element from an earlier one
-PRIORITY = [
-    "skin",
-    "forehead",
-    "left_cheek",
-    "right_cheek",
-    "beard_zone",
-    "mustache_zone",
-    "lips",
-    "nose",
-    "left_brow",
-    "right_brow",
-    "scalp",
-    "left_ear",
-    "right_ear",
-    "neck",
-    "clothing",
-    "left_eye",
-    "right_eye",
-]
+# assignment order: a later region takes an element from an earlier one (the demo heads' own order)
+PRIORITY = list(REGION_ORDER)
 
 
 @dataclass(frozen=True)
