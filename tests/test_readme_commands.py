@@ -183,7 +183,14 @@ def run_make(words: list[str], project: Path) -> None:
     if target not in MAKE_TARGETS:
         pytest.fail(f"`make {target}`: add it to MAKE_TARGETS (recipe: run its lines; dry-run: only expand them)")
     stamp = ["-o", str(VENV / ".installed"), "-o", str(VENV / "bin" / "python")]
-    dry = subprocess.run(["make", "-n", f"VENV={VENV}", *stamp, target], cwd=project, capture_output=True, text=True, check=False)
+    # --no-print-directory: under `make test` (CI) this make is nested and would print "make[1]: Entering directory"
+    dry = subprocess.run(
+        ["make", "-n", "--no-print-directory", f"VENV={VENV}", *stamp, target],
+        cwd=project,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert dry.returncode == 0, f"make -n {target}: {dry.stderr}"
     recipe = [line for line in dry.stdout.splitlines() if line.strip()]
     assert recipe, f"make {target} has an empty recipe"
