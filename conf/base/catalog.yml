@@ -206,6 +206,18 @@ sweep_plot_eps:
     type: faceparts_pipeline.datasets.ImageDataset
     filepath: data/08_reporting/sweep/metrics_vs_eps.png
 
+sweep_plot_variants:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    filepath: data/08_reporting/sweep/metrics_by_variant.png
+
+sweep_table:  # each avatar's best cell per clustering variant, with its per-part IoU
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/sweep/best_by_variant.md
+
 # --- evaluate (paper Table 1): renders of this run, readings and scores versioned -------------
 evaluation_plan:
   type: json.JSONDataset

@@ -9,5 +9,7 @@ regions:
   use_rig_regions: true     # false: landmarks only (what the demo heads' region scores measure)
   rig_region_map: {}        # more rig region names -> vocabulary names (null: leave to the landmarks)
   rules:                    # the growth rules (regions/grow.py GrowRules); every one measured in eye distances
-    brow_grow: 0.12         # brows grow 0.12 (default 0.06): LAM's landmark brows sit a few mm above the real ones
+    brow_grow: 0.12         # brows grow 0.12 (default 0.06): LAM's landmark brows sit a few mm above the real ones ...
+    brow_zone_grow: 0.12    # ... so their dark hair is looked for that far round the landmark brow (default 0.06) ...
+    brow_close: 0.0         # ... and only the dark faces themselves are the brow (default 0.03: LAM's skin there is sparse)
   picture_size: 320         # pixels per view of data/08_reporting/<avatar>/regions.png

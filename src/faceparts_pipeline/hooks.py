@@ -45,9 +45,11 @@ class SweepRunsHook:
         if not node.name.endswith("sweep_cells") or mlflow.active_run() is None:
             return
         cells = next(v for k, v in outputs.items() if k.endswith("sweep_cells"))
-        param_columns = ["avatar", "k", "eps", "min_samples", "method", "noise", "epochs"]
+        known = ("avatar", "k", "variant", "eps", "min_samples", "method", "noise", "split", "epochs")
+        param_columns = [c for c in known if c in cells]
         for row in cells.to_dict("records"):
-            with mlflow.start_run(nested=True, run_name=f"{row['avatar']} k={row['k']} eps={row['eps']}"):
+            name = f"{row['avatar']} k={row['k']} {row.get('variant', '')} eps={row['eps']} min_samples={row['min_samples']}"
+            with mlflow.start_run(nested=True, run_name=name):
                 mlflow.log_params({c: row[c] for c in param_columns})
                 mlflow.log_metrics({c: float(v) for c, v in row.items() if c not in param_columns})
 

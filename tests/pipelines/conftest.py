@@ -24,7 +24,16 @@ TINY = {
         "animation": {"image_size": 40, "view": [25.0, 5.0], "fps": 8},
     },
 }
-TINY_SWEEP = {"avatars": ["tiny_00"], "k": [2, 3], "eps": ["auto", 0.006], "min_samples": 5, "training": {"epochs": 2}}
+TINY_SWEEP = {
+    "avatars": ["tiny_00"],
+    "k": [2, 3],
+    "min_samples": 5,
+    "variants": {  # the project's clustering with its region split, and the paper's DBSCAN at one eps
+        "surface_split": {"split": True},
+        "paper": {"method": "dbscan", "eps": [0.006], "noise": "drop", "whole_pieces": False, "split": False},
+    },
+    "training": {"epochs": 2},
+}
 TINY_SEGMENT = {  # merged over conf/base/parameters_segment.yml
     "model": {"k": 3, "hash_grid": {"num_levels": 8, "log2_table_size": 14, "min_res": 8, "max_res": 256}},
     "training": {"epochs": 4, "batch_size": 1024},

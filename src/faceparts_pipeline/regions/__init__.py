@@ -16,6 +16,7 @@ from faceparts_pipeline.regions.find import (
 from faceparts_pipeline.regions.grow import GrowRules
 from faceparts_pipeline.regions.landmarks import DEFAULT_VIEWS, FaceLandmarker
 from faceparts_pipeline.regions.picture import REGION_COLOURS, regions_picture
+from faceparts_pipeline.regions.settings import region_settings
 
 __all__ = [
     "DEFAULT_VIEWS",
@@ -29,6 +30,7 @@ __all__ = [
     "find_regions",
     "gaussian_regions",
     "region_iou",
+    "region_settings",
     "regions_picture",
     "regions_table",
     "result_from_table",

@@ -54,7 +54,7 @@ class GrowRules:
     beard_behind_ear: float = 0.0  # the beard zone ends this far behind the ears' centre
     mustache_beside_corner: float = 0.05  # the mustache zone is as wide as the mouth plus this, ...
     mustache_below_nose: float = 0.065  # ... from this far below the nose's base ...
-    mustache_height: float = 0.2  # ... down to this far below it (the philtrum), at most to the mouth corners
+    mustache_height: float = 0.2  # ... down to the upper lip, or this far below the nose where the lip is higher
     brow_grow: float = 0.06  # the brow outline grows by this much all round
     brow_thickness: float = 0.17  # a brow reaches at most this far below its upper edge
     brow_zone_grow: float = 0.06  # with colours: the zone a brow's dark hair is looked for in ...
@@ -302,11 +302,19 @@ def _luminance(colours: np.ndarray | None, where: np.ndarray | None = None) -> n
 
 
 def _by_colour(
-    outline: np.ndarray, zone: np.ndarray, coloured: np.ndarray, uh: np.ndarray, close: float, min_share: float
+    outline: np.ndarray,
+    zone: np.ndarray,
+    coloured: np.ndarray,
+    uh: np.ndarray,
+    close: float,
+    min_share: float,
+    reference: np.ndarray | None = None,
 ) -> np.ndarray:
     """The ``zone``'s elements within ``close`` of a ``coloured`` one (gaps between hairs closed), or the landmark
-    ``outline`` where too little of the zone has the colour (``min_share`` of the outline's elements)."""
-    if coloured.sum() < max(min_share * outline.sum(), 3):
+    ``outline`` where too little of the zone has the colour (``min_share`` of the ``reference`` outline's elements,
+    the outline itself by default: a brow outline grown wide must not raise the bar the brow's hair has to meet)."""
+    reference = outline if reference is None else reference
+    if coloured.sum() < max(min_share * reference.sum(), 3):
         return outline
     from scipy.spatial import cKDTree  # noqa: PLC0415
 
@@ -356,7 +364,8 @@ def grow_regions(
     mouth_wide = np.abs(u) < m.corner_u + rules.mustache_beside_corner
     outer = m.lips_outer
     below_nose = h < m.nose_base - rules.mustache_below_nose
-    above_lip = h > max(m.corner_h, m.nose_base - rules.mustache_height)
+    lip_top = float(np.nanmax(lh[outer]))  # the zone reaches down to the upper lip (lips are put over it later)
+    above_lip = h > max(m.corner_h, min(lip_top, m.nose_base - rules.mustache_height))
     put("mustache_zone", seen & front_half & mouth_wide & below_nose & above_lip)
     in_lips = _inside(luh[outer], uh) & front_half
     mouth = (f > np.nanmin(lf[outer]) - rules.mouth_depth) & (f < np.nanmax(lf[outer]))
@@ -374,13 +383,14 @@ def grow_regions(
     nose = _inside(_hull(luh[landmark_indices("nose")]), uh, rules.nose_grow) & (h > m.nose_base - rules.mustache_below_nose)
     put("nose", seen & front_half & nose)  # grown sideways and up; below the base the mustache zone begins
     for name in ("left_brow", "right_brow"):
-        outline = _inside(_outline(luh, _chains(name), rules.brow_thickness), uh, rules.brow_grow)
-        brow = seen & front_half & outline
+        landmark_brow = _outline(luh, _chains(name), rules.brow_thickness)
+        brow = seen & front_half & _inside(landmark_brow, uh, rules.brow_grow)
         if skin_tone is not None:
             zone = seen & front_half & _inside(_outline(luh, _chains(name)), uh, rules.brow_zone_grow)
             local = np.percentile(lum[zone], 90) if zone.sum() >= 10 else skin_tone  # the skin round this brow
             dark = zone & (lum < (1 - rules.brow_darker) * local)
-            brow = _by_colour(brow, zone, dark, uh, rules.brow_close, rules.brow_min_dark)
+            reference = seen & front_half & _inside(landmark_brow, uh)  # the bar: the landmark brow, not grown
+            brow = _by_colour(brow, zone, dark, uh, rules.brow_close, rules.brow_min_dark, reference)
         put(name, brow)
     front_weight = np.cos(np.radians(np.clip(side, 0, 90)))
     back_weight = np.clip(-np.cos(np.radians(side)), 0, None)

@@ -37,3 +37,13 @@ def build_features(global_gaussians: pd.DataFrame) -> pd.DataFrame:
     table = pd.DataFrame(np.concatenate([xyz, targets], axis=1), columns=INPUT_COLUMNS + FEATURE_NAMES)
     table.attrs = {gt.ATTR_AVATAR: global_gaussians.attrs.get(gt.ATTR_AVATAR, "")}
     return table
+
+
+def regions_of_gaussians(point_cloud: pd.DataFrame, rig: Rig | None, params: dict[str, Any] | None = None) -> np.ndarray:
+    """The face region of every Gaussian, found as the segment pipeline's ``find_regions`` node finds them
+    (``params``: the ``regions`` block), for pipelines that need the regions without storing them."""
+    from faceparts_pipeline.regions import gaussian_regions  # noqa: PLC0415 (MediaPipe is heavy to import)
+    from faceparts_pipeline.regions.settings import find_regions_from_params  # noqa: PLC0415
+
+    result, _ = find_regions_from_params(point_cloud, rig, params)
+    return gaussian_regions(point_cloud, result, by_position=True)

@@ -16,10 +16,10 @@ from faceparts_pipeline.render.pictures import avatar_splats, categorical_colour
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.catalog import build_catalog
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
-from faceparts_pipeline.segment.cluster import NOISE, cluster_channels, clustering_options
+from faceparts_pipeline.segment.cluster import NOISE
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS
+from faceparts_pipeline.segment.grouping import group_segments
 from faceparts_pipeline.segment.model import DisentanglerConfig
-from faceparts_pipeline.segment.region_split import SplitSettings, part_names, split_by_regions
 from faceparts_pipeline.segment.scores import segmentation_scores
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
@@ -77,27 +77,18 @@ def cluster_segments(
     eyeball), filed under the piece's majority channel. The network's own labels stay in ``channels``.
     """
     binding = gaussians[gt.BINDING].to_numpy() if gt.BINDING in gaussians.columns else None
-    result = cluster_channels(
+    split = (params.get("split") or {}).get("enabled", False)
+    grouped = group_segments(
         global_gaussians[gt.POSITION].to_numpy(np.float64),
         channels["channel"].to_numpy(),
-        **clustering_options(params["dbscan"]),
+        params,
+        regions=_regions_of(gaussian_regions, gaussians) if split else None,
         binding=binding,
         faces=None if rig is None else rig.faces,
         vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
     )
-    channel, cluster = result.channel, result.cluster
-    split = params.get("split") or {}
-    if split.get("enabled", False):
-        semantic = params["semantic"]
-        channel, cluster = split_by_regions(
-            channel,
-            cluster,
-            part_names(_regions_of(gaussian_regions, gaussians), semantic["regions"]),
-            set(semantic["strand_parts"]),
-            SplitSettings(tuple(split.get("parts", SplitSettings.parts)), int(params["dbscan"]["min_samples"])),
-        )
-    out = pd.DataFrame({"channel": channel, "cluster": cluster, "was_noise": result.was_noise.astype(bool)})
-    out["eps"] = out["channel"].map(result.eps).astype("float64")
+    out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
+    out["eps"] = out["channel"].map(grouped.eps).astype("float64")
     return out
 
 

@@ -13,7 +13,6 @@ Parameters (all optional), e.g. under ``segment.regions``::
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 from collections.abc import Mapping
 from typing import Any
@@ -25,10 +24,7 @@ from PIL import Image as PILImage
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.regions import (
     REGIONS,
-    RIG_REGION_MAP,
-    GrowRules,
     face_areas,
-    find_regions,
     gaussian_regions,
     region_iou,
     regions_picture,
@@ -36,58 +32,16 @@ from faceparts_pipeline.regions import (
     result_from_table,
     rig_with_regions,
 )
+from faceparts_pipeline.regions.settings import find_regions_from_params
 from faceparts_pipeline.rig import Rig
 
 log = logging.getLogger(__name__)
-_KEYS = {"views", "image_size", "distance", "use_rig_regions", "rig_region_map", "rules", "picture_size"}
-
-
-def _settings(params: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Validated region parameters; errors name the parameter and what it should hold."""
-    params = dict(params or {})
-    unknown = set(params) - _KEYS
-    if unknown:
-        raise ValueError(f"regions parameters: unknown key(s) {sorted(unknown)}; expected some of {sorted(_KEYS)}")
-    fields = {f.name for f in dataclasses.fields(GrowRules)}
-    rules = dict(params.get("rules") or {})
-    if set(rules) - fields:
-        raise ValueError(
-            f"regions parameter 'rules': unknown rule(s) {sorted(set(rules) - fields)}; expected some of {sorted(fields)}"
-        )
-    extra = dict(params.get("rig_region_map") or {})
-    bad = {k: v for k, v in extra.items() if v is not None and v not in REGIONS}
-    if bad:
-        raise ValueError(f"regions parameter 'rig_region_map': expected region names from {list(REGIONS)} or null, found {bad}")
-    views = params.get("views")
-    if views is not None and (not isinstance(views, Mapping) or not views or any(len(v) != 2 for v in views.values())):
-        raise ValueError(f"regions parameter 'views': expected {{name: [yaw, pitch]}}, found {views!r}")
-    return {
-        "views": {str(k): (float(v[0]), float(v[1])) for k, v in views.items()} if views else None,
-        "size": int(params.get("image_size", 512)),
-        "distance": float(params.get("distance", 2.6)),
-        "use_rig_regions": bool(params.get("use_rig_regions", True)),
-        "region_map": {**RIG_REGION_MAP, **extra},
-        "rules": GrowRules(**{k: float(v) for k, v in rules.items()}),
-        "picture_size": int(params.get("picture_size", 320)),
-    }
-
-
 def find_avatar_regions(
     point_cloud: pd.DataFrame, rig: Rig | None, params: Mapping[str, Any] | None = None
 ) -> tuple[pd.DataFrame, pd.DataFrame, PILImage.Image]:
     """Regions of one avatar (per face of a rigged avatar, per Gaussian of a plain capture), the region of every
     Gaussian (by position for those far from their bound face: LAM's hair and shoulders), and their picture."""
-    s = _settings(params)
-    result = find_regions(
-        point_cloud,
-        rig,
-        views=s["views"],
-        size=s["size"],
-        distance=s["distance"],
-        rules=s["rules"],
-        region_map=s["region_map"],
-        use_rig_regions=s["use_rig_regions"],
-    )
+    result, s = find_regions_from_params(point_cloud, rig, params)
     avatar = point_cloud.attrs.get(gt.ATTR_AVATAR, "avatar")
     picture = regions_picture(point_cloud, rig, result, size=s["picture_size"], title=f"{avatar}: regions")
     per_gaussian = pd.DataFrame(

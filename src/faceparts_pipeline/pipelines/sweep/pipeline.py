@@ -13,7 +13,7 @@ def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pi
     scored = scored or set()
     pipes = []
     for avatar in avatar_ids:
-        inputs = ["features", "global_gaussians", "rig", "params:segment", "params:sweep"] + (
+        inputs = ["features", "global_gaussians", "point_cloud", "rig", "params:segment", "params:sweep", "params:regions"] + (
             ["ground_truth"] if avatar in scored else []
         )
         template = Pipeline(
@@ -24,7 +24,8 @@ def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pi
                 node(nodes.draw_sweep, ["point_cloud", "rig", "sweep_labels", "params:render"], "sweep_sheet", name="draw_sweep"),
             ]
         )
-        pipes.append(pipeline(template, namespace=avatar, parameters={"params:segment", "params:sweep", "params:render"}))
+        shared = {"params:segment", "params:sweep", "params:render", "params:regions"}
+        pipes.append(pipeline(template, namespace=avatar, parameters=shared))
     summary = Pipeline(
         [
             node(
@@ -33,7 +34,8 @@ def create_pipeline(avatar_ids: list[str], scored: set[str] | None = None) -> Pi
                 ["sweep_summary", "sweep_summary_csv"],
                 name="summarize_sweep",
             ),
-            node(nodes.plot_sweep, "sweep_summary", ["sweep_plot_k", "sweep_plot_eps"], name="plot_sweep"),
+            node(nodes.plot_sweep, "sweep_summary", ["sweep_plot_k", "sweep_plot_eps", "sweep_plot_variants"], name="plot_sweep"),
+            node(nodes.sweep_table, "sweep_summary", "sweep_table", name="sweep_table"),
         ]
     )
     return sum(pipes, Pipeline([])) + summary
