@@ -63,6 +63,9 @@ segment:
   split:
     enabled: true
     parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard, clothing]
+    # strand parts take only Gaussians darker than the skin's median luminance by this share (null: no colour
+    # rule): on lam_nyx the chin's skin fell in a non-skin channel and became a 334-Gaussian "beard"
+    strand_darker: 0.2
   # rig region -> part name; a strand part must look like strands: elongated splats (median longest /
   # second axis >= min_elongation), or a channel that does not carry the skin (real captures' brows are not elongated)
   semantic:

@@ -71,3 +71,20 @@ def test_names_come_from_regions_and_an_unexplained_segment_is_never_skin():
     assert semantic_name({"left_brow": 1.0}, False, names, STRANDS) == UNNAMED
     assert semantic_name({"unassigned": 1.0}, True, names, STRANDS) == UNNAMED
     assert semantic_name({}, True, names, STRANDS) == UNNAMED == "segment"
+
+
+def test_a_strand_part_keeps_only_hair_darker_than_the_skin():
+    # a beardless chin whose skin fell in a non-skin channel (LAM nyx), beside a dark goatee in the same channel
+    parts = np.array(["skin"] * 40 + ["beard"] * 30 + ["hair"] * 20, dtype=object)
+    channels = np.array([0] * 40 + [1] * 30 + [1] * 20)
+    clusters = np.zeros(len(parts), dtype=int)
+    colours = np.full((len(parts), 3), 0.7)  # skin-coloured ...
+    colours[40:52] = 0.2  # ... but for 12 dark goatee Gaussians
+    colours[70:] = 0.25  # and the hair
+    out_channels, out = split_by_regions(channels, clusters, parts, STRANDS, SETTINGS, colours)
+    key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
+    goatee, chin = key[40:52], key[52:70]
+    assert len(set(goatee)) == 1 and goatee[0] != "1_0"  # the dark hair is the beard segment
+    assert set(chin) == {"1_0"}  # the skin-coloured chin stays where clustering put it
+    no_rule = split_by_regions(channels, clusters, parts, STRANDS, SplitSettings(min_size=5, strand_darker=None), colours)[1]
+    assert len(set(no_rule[40:70])) == 1 and no_rule[40] != 0  # without the colour rule the whole chin is beard

@@ -119,8 +119,10 @@ def contact_sheet(
     top = (font_size + pad) * (1 + bool(col_labels)) + pad if title or col_labels else pad
     legend_items = list((legend or {}).items())
     legend_h = 0
+    # a legend column fits its longest name (at least the former fixed 10 font sizes)
+    column = max([font_size * 10] + [font_size * 2 + int(font.getlength(name)) for name, _ in legend_items])
     if legend_items:
-        per_row = max(1, (left + w * len(grid[0])) // (font_size * 10))
+        per_row = max(1, (left + w * len(grid[0])) // column)
         legend_h = ((len(legend_items) + per_row - 1) // per_row) * (font_size + pad) + pad
     sheet = PILImage.new("RGB", (left + w * len(grid[0]) + pad, top + h * len(grid) + legend_h + pad), "white")
     draw = ImageDraw.Draw(sheet)
@@ -136,12 +138,12 @@ def contact_sheet(
     if legend_items:
         x, y = pad, top + h * len(grid) + pad
         for name, colour in legend_items:
-            if x + font_size * 10 > sheet.width:
+            if x + column > sheet.width:
                 x, y = pad, y + font_size + pad
             swatch = tuple(int(round(255 * c)) for c in colour)
             draw.rectangle([x, y, x + font_size, y + font_size], fill=swatch, outline="black")
             draw.text((x + font_size + pad // 2, y + font_size // 2), name, fill="black", font=font, anchor="lm")
-            x += font_size * 10
+            x += column
     return sheet
 
 

@@ -28,6 +28,14 @@ class Grouping:
     noise: str
 
 
+def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
+    """The ``segment.split`` block as :class:`SplitSettings`; errors name the parameter."""
+    darker = split.get("strand_darker", SplitSettings.strand_darker)
+    if darker is not None and (isinstance(darker, bool) or not isinstance(darker, int | float) or not 0 <= darker < 1):
+        raise ValueError(f"segment parameter 'split.strand_darker': expected null or a share in [0, 1), found {darker!r}")
+    return SplitSettings(tuple(split.get("parts", SplitSettings.parts)), min_size, None if darker is None else float(darker))
+
+
 def group_segments(
     world: np.ndarray,
     channels: np.ndarray,
@@ -36,9 +44,11 @@ def group_segments(
     binding: np.ndarray | None = None,
     faces: np.ndarray | None = None,
     vertices: np.ndarray | None = None,
+    colours: np.ndarray | None = None,
 ) -> Grouping:
     """Cluster as ``segment['dbscan']`` says, then split along ``regions`` (a region per Gaussian) where
-    ``segment['split']['enabled']``; ``segment['semantic']`` maps regions to part names."""
+    ``segment['split']['enabled']``; ``segment['semantic']`` maps regions to part names, ``colours`` (RGB per
+    Gaussian) let strand parts keep only hair darker than the skin (``split.strand_darker``)."""
     options = clustering_options(dict(segment["dbscan"]))
     result = cluster_channels(world, channels, **options, binding=binding, faces=faces, vertices=vertices)
     channel, cluster = result.channel, result.cluster
@@ -52,6 +62,7 @@ def group_segments(
             cluster,
             part_names(regions, semantic["regions"]),
             set(semantic["strand_parts"]),
-            SplitSettings(tuple(split.get("parts", SplitSettings.parts)), int(segment["dbscan"]["min_samples"])),
+            split_settings(split, int(segment["dbscan"]["min_samples"])),
+            colours,
         )
     return Grouping(channel, cluster, result.was_noise.astype(bool), dict(result.eps), options["method"], options["noise"])

@@ -29,6 +29,9 @@ class SplitSettings:
 
     parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard", "clothing")
     min_size: int = 10  # Gaussians
+    # given colours: a strand part takes only Gaussians darker than the skin by this share of its luminance
+    # (hair is darker than the skin it grows on; None: no colour rule)
+    strand_darker: float | None = 0.2
 
 
 def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, hair: str = "hair") -> int | None:
@@ -62,24 +65,29 @@ def split_by_regions(
     part_of_gaussian: np.ndarray,
     strand_parts: set[str],
     settings: SplitSettings,
+    colours: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """New ``(channel, cluster)`` per Gaussian: each split part's region becomes one segment of its own.
 
     ``part_of_gaussian`` is the part name each Gaussian's region maps to ('' where none). A part's segment
     is filed under the channel most of its Gaussians come from, with the next free cluster id there;
-    dropped noise stays dropped.
+    dropped noise stays dropped. Given ``colours`` (RGB per Gaussian), strand parts keep only Gaussians
+    darker than the skin (``settings.strand_darker``): a chin's skin in a non-skin channel stays skin.
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
     if len(parts) != len(channels):
         return channels.copy(), clusters.copy()
     skin = skin_channel(channels, parts)
+    dark = _darker_than_skin(colours, parts, settings.strand_darker)
     out_channels, out_clusters = channels.copy(), clusters.copy()
     next_id = {int(c): int(clusters[channels == c].max(initial=NOISE)) + 1 for c in np.unique(channels)}
     for part in settings.parts:
         take = (parts == part) & (clusters != NOISE)
         if part in strand_parts and skin is not None:
             take &= channels != skin
+        if part in strand_parts and dark is not None:
+            take &= dark
         if take.sum() < settings.min_size:
             continue
         values, counts = np.unique(channels[take], return_counts=True)
@@ -89,6 +97,14 @@ def split_by_regions(
         sources = {int(v): int(c) for v, c in zip(values, counts, strict=True)}
         log.info("%d Gaussians in the %s region make one segment (from channels %s)", take.sum(), part, sources)
     return out_channels, out_clusters
+
+
+def _darker_than_skin(colours: np.ndarray | None, parts: np.ndarray, share: float | None) -> np.ndarray | None:
+    """Which Gaussians are darker than the skin's median luminance by ``share`` (None without colours or skin)."""
+    if colours is None or share is None or len(colours) != len(parts) or not (parts == SKIN).any():
+        return None
+    luminance = np.asarray(colours, dtype=np.float64).mean(axis=1)
+    return luminance < (1.0 - share) * float(np.median(luminance[parts == SKIN]))
 
 
 def part_names(regions: np.ndarray | None, region_names: dict[str, str]) -> np.ndarray:

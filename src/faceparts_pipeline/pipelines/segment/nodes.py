@@ -86,6 +86,7 @@ def cluster_segments(
         binding=binding,
         faces=None if rig is None else rig.faces,
         vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
+        colours=gt.rgb_from_dc(gaussians[gt.F_DC].to_numpy()),
     )
     out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
     out["eps"] = out["channel"].map(grouped.eps).astype("float64")
@@ -182,6 +183,25 @@ def segment_metrics(
     return metrics
 
 
+SKIN_COLOUR = (0.93, 0.82, 0.72)  # every skin segment: the parts stand out against one skin tone
+
+
+def segment_colours(segments: pd.DataFrame, max_legend: int = 24) -> tuple[dict[str, tuple], dict[str, tuple]]:
+    """A colour per segment and the legend: named parts first, each its own colour (so no two parts share
+    one), every ``skin`` segment one skin tone (one legend entry), then the unnamed segments."""
+    named = segments[segments["name"] != "skin"]
+    parts = pd.concat([named[named["name"] != "segment"], named[named["name"] == "segment"]])
+    palette = categorical_colours(len(parts))
+    colour_of = {row.segment_id: palette[i] for i, row in enumerate(parts.itertuples())}
+    legend = {f"{row.segment_id} {row.name}": colour_of[row.segment_id] for row in parts.itertuples()}
+    legend = dict(list(legend.items())[:max_legend])
+    skin = segments.loc[segments["name"] == "skin", "segment_id"]
+    colour_of.update({segment_id: SKIN_COLOUR for segment_id in skin})
+    if len(skin):
+        legend[f"skin ({len(skin)} segments)"] = SKIN_COLOUR
+    return colour_of, legend
+
+
 def draw_segments(
     gaussians: pd.DataFrame, rig: Rig | None, clusters: pd.DataFrame, segments: pd.DataFrame, params: dict[str, Any]
 ) -> PILImage.Image:
@@ -193,12 +213,9 @@ def draw_segments(
     channel_rgb = np.array(palette, dtype=np.float32)[channel]
     keys = np.array([f"c{c}_s{k}" for c, k in zip(channel, clusters["cluster"], strict=True)])
     segment_rgb = np.full((len(keys), 3), 0.75, dtype=np.float32)
-    seg_palette = categorical_colours(len(segments))
-    legend = {}
-    for i, row in enumerate(segments.itertuples()):
-        segment_rgb[keys == row.segment_id] = seg_palette[i]
-        if i < 20:
-            legend[f"{row.segment_id} {row.name}"] = seg_palette[i]
+    colour_of, legend = segment_colours(segments)
+    for segment_id, colour in colour_of.items():
+        segment_rgb[keys == segment_id] = colour
     t = 0 if rig is None else rig.neutral_timestep
     rows = [
         render_grid(lambda _: avatar_splats(gaussians, rig, t), [t], list(cameras.values()), desc=f"{avatar} look")[0],

@@ -60,13 +60,16 @@ def sweep_cells(
     vertices = None if rig is None else rig.vertices_at(rig.neutral_timestep if timestep is None else int(timestep))
     training = TrainingConfig(**{**segment["training"], **sweep.get("training", {})})
     truth = ground_truth["part"].astype(str).to_numpy() if ground_truth is not None else None
+    colours = gt.rgb_from_dc(point_cloud[gt.F_DC].to_numpy())
     rows, labels = [], {}
     for k in sweep["k"]:
         model_config = DisentanglerConfig.from_dict({**segment["model"], "k": int(k)})
         result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} k={k}")
         channels = result.model.label(PointInputs.build(xyz, model_config))
         for j, cell in enumerate(cells):
-            grouped = group_segments(world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices)
+            grouped = group_segments(
+                world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices, colours=colours
+            )
             segments = segment_ids(grouped.channel, grouped.cluster)
             row = {
                 "avatar": avatar,
