@@ -1,4 +1,5 @@
-"""Project commands: ``swap`` (one transfer, several segments) and Kedro's ``run`` with a clearer ``--params`` error.
+"""Project commands: ``swap`` (one transfer, several segments), ``view`` (the 3D web viewer) and Kedro's ``run``
+with a clearer ``--params`` error.
 
 Kedro reads ``<package>.cli``: the commands of its ``cli`` group join (and override) ``kedro``'s
 project commands, so ``kedro swap ...`` works too, and ``run`` is what ``kedro run``,
@@ -119,7 +120,7 @@ def _run_command() -> click.Command:
 
 @click.group(name=PROG)
 def cli() -> None:
-    """faceparts-pipeline: `run` the Kedro pipelines (the default command), `swap` parts between avatars."""
+    """faceparts-pipeline: `run` the Kedro pipelines (the default command), `swap` parts between avatars, `view` them in 3D."""
 
 
 run = _run_command()
@@ -204,3 +205,31 @@ def swap(
     bootstrap_project(project_path)
     with KedroSession.create(project_path=project_path, env=env, runtime_params=runtime) as session:
         return session.run(pipeline_names=["swap"])
+
+
+@cli.command()
+@click.option("--host", default="127.0.0.1", show_default=True, help="Address to serve on (0.0.0.0: every interface).")
+@click.option("--port", type=click.IntRange(1, 65535), default=8080, show_default=True, help="Port of the page.")
+@click.option("--avatar", default=None, help="Avatar shown first (an id under `avatars`, or swap_<transfer>).")
+@env_option
+def view(host: str, port: int, avatar: str | None, env: str | None) -> None:
+    """Serve the 3D viewer of this project's avatars, segments and transfers at http://HOST:PORT (Ctrl-C stops it)."""
+    import time  # noqa: PLC0415
+
+    from faceparts_pipeline.viewer import ViewerError, start  # noqa: PLC0415  (viser loads only for this command)
+
+    project_path = find_kedro_project(Path.cwd())
+    if project_path is None:
+        raise click.UsageError(f"no Kedro project here ({Path.cwd()}): run `{PROG} view` inside the project folder")
+    try:
+        server, _ = start(project_path, host, port, env, avatar)
+    except ViewerError as exc:
+        raise click.ClickException(str(exc)) from exc
+    click.echo(f"faceparts-pipeline viewer: http://{host}:{server.get_port()} (Ctrl-C to stop)")
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()

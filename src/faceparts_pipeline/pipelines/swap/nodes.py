@@ -21,8 +21,9 @@ from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
 from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
+from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.catalog import segments_table
-from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, transplant_rig
+from faceparts_pipeline.swap.transfer import TransferResult, check_topology, landing_fraction, merge_segment, transplant_rig
 
 log = logging.getLogger(__name__)
 # used where neither conf nor the command line says (``--params "swap.source=..."`` replaces the
@@ -78,6 +79,26 @@ def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> li
     return list(dict.fromkeys(ids))
 
 
+def edit_avatar(
+    transfer: dict[str, Any], src: dict[str, Any], tgt: dict[str, Any]
+) -> tuple[TransferResult, Rig, pd.DataFrame, list[str]]:
+    """One planned transfer (a :func:`plan_transfers` item) on the source's and target's catalog data.
+
+    Returns the merge result (its avatar named after the transfer), the rig it animates with, the
+    segment's Gaussians and the chosen segment ids. The viewer's live preview calls this too, so
+    what it shows is what the pipeline writes.
+    """
+    source, target = transfer["source"], transfer["target"]
+    source_rig, target_rig = src["rig"], tgt["rig"]
+    check_topology(source_rig, target_rig, source, target)
+    chosen = _pick_segments(src["segments"], transfer["segments"], source)
+    segment = segments_table(src["segment_gaussians"], chosen, source)
+    result = merge_segment(tgt["point_cloud"], segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
+    rig = transplant_rig(source_rig, target_rig, segment[gt.BINDING].to_numpy()) if transfer["hair_transplant"] else target_rig
+    result.merged.attrs[gt.ATTR_AVATAR] = transfer["name"]
+    return result, rig, segment, chosen
+
+
 def run_transfers(
     plan: list[dict[str, Any]], semantic: dict[str, Any], *data: Any, avatar_ids: list[str]
 ) -> tuple[dict, dict, dict, dict, dict]:
@@ -95,17 +116,9 @@ def run_transfers(
     for transfer in plan:
         source, target, name = transfer["source"], transfer["target"], transfer["name"]
         src, tgt = _avatar(avatars, source), _avatar(avatars, target)
-        source_rig, target_rig = src["rig"], tgt["rig"]
-        regioned = rig_with_regions(target_rig, result_from_table(tgt["regions"], f"{target}.regions"))
-        check_topology(source_rig, target_rig, source, target)
-        target_table, segments, members = tgt["point_cloud"], src["segments"], src["segment_gaussians"]
-        chosen = _pick_segments(segments, transfer["segments"], source)
-        segment = segments_table(members, chosen, source)
-        result = merge_segment(target_table, segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
-        rig = (
-            transplant_rig(source_rig, target_rig, segment[gt.BINDING].to_numpy()) if transfer["hair_transplant"] else target_rig
-        )
-        result.merged.attrs[gt.ATTR_AVATAR] = name
+        regioned = rig_with_regions(tgt["rig"], result_from_table(tgt["regions"], f"{target}.regions"))
+        result, rig, segment, chosen = edit_avatar(transfer, src, tgt)
+        segments = src["segments"]
         timestep = rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
         world = globalize(result.merged, rig, timestep).drop(columns=gt.BINDING)
         world.attrs.update({gt.ATTR_FRAME: "global"})
