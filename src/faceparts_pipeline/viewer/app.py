@@ -266,15 +266,17 @@ class ViewerApp:
         for box in self._source_boxes.values():
             box.remove()
         self._source_boxes = {}
-        with self.source_segments:
-            for row in data.segments.itertuples(index=False):
-                box = self.server.gui.add_checkbox(f"{row.name} {row.segment_id}", False, hint=f"{row.count:,} Gaussians")
+        with self.source_segments:  # by semantic name, as the swap pipeline takes them: every segment of that name
+            counts = data.segments.groupby("name", sort=False)["count"].agg(["sum", "size"])
+            for name, row in counts.iterrows():
+                hint = f"{int(row['sum']):,} Gaussians in {int(row['size'])} segment(s)"
+                box = self.server.gui.add_checkbox(str(name), False, hint=hint)
                 box.on_update(lambda _: self._guarded(self._transfer_changed))
-                self._source_boxes[str(row.segment_id)] = box
+                self._source_boxes[str(name)] = box
         self._transfer_changed()
 
     def choice(self) -> TransferChoice:
-        """The transfer the panel describes (segments by id, as picked)."""
+        """The transfer the panel describes (segments by name, as ticked)."""
         segments = tuple(key for key, box in self._source_boxes.items() if box.value)
         return TransferChoice(
             source=self.source_dd.value,

@@ -4,8 +4,10 @@ Playwright (Microsoft's browser-automation library) drives the system's Chromium
 ``chromium`` package; ``make test`` installs it where missing) over the DevTools protocol, given its
 ``executable_path``: ``playwright install`` and its browser download are never used. Chosen over
 Selenium because it needs no driver binary matched to the browser's version (chromedriver), and its
-locators wait for the React-rendered GUI by accessible label and role. Without a GPU, WebGL runs on SwiftShader (ANGLE's CPU Vulkan), which Chromium only allows
-with ``--enable-unsafe-swiftshader``.
+locators wait for the React-rendered GUI by accessible label and role.
+
+Without a GPU, WebGL runs on SwiftShader (ANGLE's CPU Vulkan), which Chromium only allows with
+``--enable-unsafe-swiftshader``.
 """
 
 from __future__ import annotations

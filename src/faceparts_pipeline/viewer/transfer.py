@@ -10,6 +10,7 @@ transfer chosen by eye is written (versioned, with its pictures) exactly as
 
 from __future__ import annotations
 
+import os
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,6 +109,16 @@ def preview(choice: TransferChoice, source: AvatarData, target: AvatarData) -> P
 
 def save(choice: TransferChoice, project_path: str | Path, env: str | None = None) -> dict[str, Any]:
     """Run the swap pipeline for this transfer in a fresh ``KedroSession`` (as ``faceparts-pipeline swap`` does)."""
-    bootstrap_project(Path(project_path))
-    with KedroSession.create(project_path=Path(project_path), env=env, runtime_params={"swap": choice.swap_params()}) as session:
-        return session.run(pipeline_names=["swap"])
+    path = Path(project_path)
+    bootstrap_project(path)
+    # the pipeline registry reads the avatar list of KEDRO_PROJECT_PATH (else the working directory)
+    before = os.environ.get("KEDRO_PROJECT_PATH")
+    os.environ["KEDRO_PROJECT_PATH"] = str(path)
+    try:
+        with KedroSession.create(project_path=path, env=env, runtime_params={"swap": choice.swap_params()}) as session:
+            return session.run(pipeline_names=["swap"])
+    finally:
+        if before is None:
+            os.environ.pop("KEDRO_PROJECT_PATH", None)
+        else:
+            os.environ["KEDRO_PROJECT_PATH"] = before
