@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export KEDRO_DISABLE_TELEMETRY := true
 export DO_NOT_TRACK := 1
 
-.PHONY: demo test lint benchmark viz mlflow clean-data realdata realheads
+.PHONY: demo test lint benchmark viz mlflow view clean-data realdata realheads chromium
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -25,8 +25,17 @@ demo: $(STAMP)
 	@echo "Evaluation report (quick profile): data/08_reporting/evaluation/table1.md"
 	@cat data/08_reporting/evaluation/table1.md
 
-test: $(STAMP)
+test: $(STAMP) chromium
 	$(PY) -m pytest -q
+
+# The viewer's browser test drives Debian's Chromium (never a downloaded one): install it where missing and
+# allowed (root, apt-get); otherwise say so, and the browser test fails naming what to install.
+chromium:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+		{ if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+			apt-get install -y --no-install-recommends chromium >/dev/null || \
+			{ apt-get update >/dev/null && apt-get install -y --no-install-recommends chromium >/dev/null; }; \
+		else echo "chromium is missing: install it (e.g. sudo apt-get install chromium) for the viewer's browser test"; fi; }
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
@@ -34,12 +43,19 @@ lint: $(STAMP)
 benchmark: $(STAMP)
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/hashgrid.py
+	$(PY) benchmarks/viewer.py
 
 viz: $(STAMP)
 	$(VENV)/bin/kedro viz run
 
 mlflow: $(STAMP)
 	$(VENV)/bin/mlflow ui --backend-store-uri sqlite:///mlflow.db
+
+# the 3D viewer of avatars, segments and transfers (after `make demo`): http://$(HOST):$(PORT)
+HOST ?= 127.0.0.1
+PORT ?= 8080
+view: $(STAMP)
+	$(VENV)/bin/faceparts-pipeline view --host $(HOST) --port $(PORT)
 
 # The two real LAM heads of ../shared/realdata (not the project's files: linked, never copied), the ARKit
 # clip beside each, and their hand-made ground truth from ground_truth/real_heads/.

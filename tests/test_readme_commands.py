@@ -51,13 +51,18 @@ VENV = Path(sys.prefix)
 AVATARS = {"demo_00": "tiny_00", "demo_01": "tiny_01", "demo_04": "tiny_00", "demo_05": "tiny_01"}
 # parts the tiny avatars' (3k Gaussians, 4 epochs) segmentation reliably finds stand in for the small ones
 SEGMENTS = {"beard": "hair", "mustache": "hair", "left_eyebrow": "clothing"}
-SERVER_OPTIONS = {("kedro", "viz", "run"): ["--no-browser"], ("mlflow", "ui"): ["--workers", "1"]}  # + --host/--port
+SERVER_OPTIONS = {  # + --host/--port
+    ("kedro", "viz", "run"): ["--no-browser"],
+    ("mlflow", "ui"): ["--workers", "1"],
+    ("faceparts-pipeline", "view"): [],
+}
 MAKE_TARGETS = {
     "demo": "recipe",
     "test": "dry-run",
     "benchmark": "dry-run",
     "viz": "recipe",
     "mlflow": "recipe",
+    "view": "recipe",
     "realdata": "dry-run",  # links ../shared/realdata: tests/pipelines/test_real_heads.py runs the real heads
     "realheads": "dry-run",  # segment, swap, evaluate on the real heads: minutes
 }
@@ -214,6 +219,7 @@ FORMS: dict[tuple[str, ...], Callable[[list[str], Path], None]] = {
     ("faceparts-pipeline",): run_project_command,
     ("kedro", "viz", "run"): serve,
     ("mlflow", "ui"): serve,
+    ("faceparts-pipeline", "view"): serve,
     ("make",): run_make,
     ("echo",): run_shell,
     ("cat",): run_shell,

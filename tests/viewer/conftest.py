@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import socket
 from pathlib import Path
@@ -12,6 +13,10 @@ from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
 from tests.pipelines.conftest import PROJECT_ROOT, TINY, TINY_SEGMENT, _merge
+
+# the environment before any test ran: Kedro's bootstrap_project prepends each project's src/ to PYTHONPATH
+# and kedro-mlflow may export settings, which a notebook kernel started later must not inherit
+KERNEL_ENV = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
 
 
 def make_project(root: Path) -> Path:

@@ -16,7 +16,7 @@ import pytest
 from PIL import Image
 
 from faceparts_pipeline.viewer import start
-from faceparts_pipeline.viewer.browser import BrowserUnavailable, chromium_page, open_viewer, select_option, settled
+from faceparts_pipeline.viewer.browser import BrowserUnavailable, chromium_page, open_viewer, select_option, settled, wait_for
 from tests.viewer.conftest import free_port
 
 WIDTH, HEIGHT = 1280, 800
@@ -90,6 +90,7 @@ def test_the_viewer_draws_hides_and_previews_a_transfer_in_chromium(in_viewer_pr
             # (b) hiding the clothing segment through its GUI dropdown changes the picture there only
             clothing = next(g for g in shown.groups if g.name == "clothing")
             select_option(page, f"{clothing.name} {clothing.key}", "hidden")
+            wait_for(lambda: shown.modes[clothing.key] == "hidden", timeout_s=60)  # the GUI event reached the server
             hidden = settled(page, CANVAS)
             keep("viewer_segment_hidden", hidden)
             assert shown.modes[clothing.key] == "hidden"
@@ -105,6 +106,7 @@ def test_the_viewer_draws_hides_and_previews_a_transfer_in_chromium(in_viewer_pr
             restored = settled(page, CANVAS)
             page.get_by_label("beard", exact=True).first.check()
             page.get_by_label("Live preview", exact=True).first.check()
+            wait_for(lambda: app.view.shown.key.startswith("preview:"), timeout_s=120)
             preview = settled(page, CANVAS)
             keep("viewer_transfer_preview", preview)
             assert app.preview is not None and app.view.shown.key.startswith("preview:tiny_00__beard__tiny_01")
