@@ -11,11 +11,18 @@ from pathlib import Path
 from typing import Any
 
 from kedro.config import OmegaConfigLoader
+from kedro.utils import find_kedro_project
 
 
 def project_path() -> Path:
-    """The Kedro project being run: ``KEDRO_PROJECT_PATH`` or the working directory."""
-    return Path(os.environ.get("KEDRO_PROJECT_PATH") or Path.cwd())
+    """The Kedro project being run: ``KEDRO_PROJECT_PATH``, else the project holding the working directory.
+
+    Searching upwards (as Kedro's CLI and IPython extension do) lets a notebook kernel, whose working
+    directory is ``notebooks/``, build the pipelines of the project it belongs to.
+    """
+    if os.environ.get("KEDRO_PROJECT_PATH"):
+        return Path(os.environ["KEDRO_PROJECT_PATH"])
+    return find_kedro_project(Path.cwd()) or Path.cwd()
 
 
 def run_env() -> str:

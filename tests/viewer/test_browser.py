@@ -121,6 +121,7 @@ def test_the_viewer_draws_hides_and_previews_a_transfer_in_chromium(in_viewer_pr
 
             # saving runs the swap pipeline: versioned model outputs and their pictures
             page.get_by_role("button", name="Save transfer").click()
+            wait_for(lambda: app.saving is not None, timeout_s=60)  # the click reached the server
             app.saving.join(timeout=300)
             name = "tiny_00__beard__tiny_01"
             (version,) = [p.name for p in (project / "data" / "07_model_output" / "swaps" / name / "point_cloud.ply").iterdir()]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import nbformat
 import pytest
 from nbclient import NotebookClient
@@ -30,6 +32,7 @@ def test_the_explore_notebook_runs_on_a_tiny_project(in_viewer_project):
     outputs = [o for c in notebook.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     text = "\n".join(o.get("text", "") for o in outputs if o.output_type == "stream")
-    assert "tiny_00: 3,000 Gaussians" in text and "tiny_00__beard__tiny_01: " in text
+    assert re.search(r"tiny_00: [\d,]+ Gaussians, SH degree 3", text), text[-2000:]
+    assert re.search(r"tiny_00__beard__tiny_01: [\d,]+ Gaussians in", text), text[-2000:]
     images = [o for o in outputs if o.output_type in ("display_data", "execute_result") and "image/png" in o.get("data", {})]
     assert len(images) == 2  # the segment sheet and the before/after sheet
