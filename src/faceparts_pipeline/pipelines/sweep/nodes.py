@@ -159,7 +159,7 @@ def _plot_variants(summary: pd.DataFrame) -> PILImage.Image:
         ax.bar(np.arange(len(variants)) + (a - (len(avatars) - 1) / 2) * width, best, width, label=avatar)
     ax.set_xticks(np.arange(len(variants)), variants, rotation=20)
     ax.set(ylabel=f"best {metric}", title=f"clustering variants: best {metric} over k, eps, min_samples")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # beside the bars, never over them
     return _figure_to_image(fig)
 
 
