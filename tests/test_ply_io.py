@@ -183,3 +183,39 @@ def test_sh_degree_is_taken_from_the_file(degree):
     table = read_gaussian_ply(data, "a/b/point_cloud.ply")
     assert table.attrs[gt.ATTR_SH_DEGREE] == degree
     assert sum(c.startswith("f_rest_") for c in table.columns) == 3 * ((degree + 1) ** 2 - 1)
+
+
+def _encoded(array: np.ndarray, fmt: str, before: PlyElement | None = None) -> bytes:
+    """``array`` as a PLY in ``fmt`` (ascii, binary_little_endian, binary_big_endian), optionally after another element."""
+    buffer = io.BytesIO()
+    elements = ([before] if before is not None else []) + [PlyElement.describe(array, "vertex")]
+    byte_order = {"ascii": "=", "binary_little_endian": "<", "binary_big_endian": ">"}[fmt]
+    PlyData(elements, text=fmt == "ascii", byte_order=byte_order).write(buffer)
+    return buffer.getvalue()
+
+
+def _faces() -> PlyElement:
+    faces = np.empty(2, dtype=[("vertex_indices", "O")])
+    faces["vertex_indices"] = [np.array([0, 1, 2], "i4"), np.array([1, 2, 3], "i4")]
+    return PlyElement.describe(faces, "face")
+
+
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian", "binary_big_endian"])
+@pytest.mark.parametrize("before", [None, "scalar", "list"])
+def test_every_layout_reads_to_the_same_table(fmt, before):
+    """The zero-copy view (binary little-endian, scalar properties) and plyfile's own reader (everything else)
+    give the same table bit for bit, also when another element comes before the vertices."""
+    table = random_table(40, 3, 10, seed=4)
+    other = {None: None, "list": _faces(), "scalar": PlyElement.describe(np.zeros(3, dtype=[("a", "<f4"), ("b", "u1")]), "meta")}
+    data = _encoded(_structured(table), fmt, other[before])
+    got = read_gaussian_ply(data, "a/b/point_cloud.ply")
+    floats = gt.float_columns(3)
+    np.testing.assert_array_equal(got[floats].to_numpy().view(np.uint32), table[floats].to_numpy().view(np.uint32))
+    np.testing.assert_array_equal(got[gt.BINDING].to_numpy(), table[gt.BINDING].to_numpy())
+
+
+@pytest.mark.parametrize("before", [None, "list"])
+def test_truncated_binary_file_is_refused_on_either_path(before):
+    data = _encoded(_structured(random_table(30, 0, 5, seed=2)), "binary_little_endian", _faces() if before else None)
+    err = _error(data[:-7])  # plyfile names the property it stopped in
+    assert "early end-of-file" in str(err) and err.field in [*gt.float_columns(0), "binding_0"]

@@ -1,7 +1,12 @@
 """GaussianAvatars / 3DGS ``point_cloud.ply`` <-> Gaussian table, bit-exact both ways.
 
 plyfile does the PLY parsing; this module checks that the file holds what a Gaussian avatar
-must (DESIGN section 2) and names the file and property when it does not.
+must (DESIGN section 2) and names the file and property when it does not. For the common case (binary
+little-endian, scalar properties only: every GaussianAvatars / 3DGS export) plyfile parses the header
+and the records are a zero-copy ``np.frombuffer`` view of the bytes after it, at memory speed;
+``PlyData.read`` on an in-memory stream would otherwise take plyfile's element-by-element path
+(~6 s for 50k Gaussians). ASCII, big-endian, list properties and anything the view cannot cover
+(a truncated file) go through plyfile whole, so its checks and errors are unchanged.
 """
 
 from __future__ import annotations
@@ -9,11 +14,12 @@ from __future__ import annotations
 import io
 import logging
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from plyfile import PlyData, PlyElement
+from plyfile import PlyData, PlyElement, PlyListProperty
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
@@ -30,10 +36,7 @@ _REST = re.compile(r"^f_rest_(\d+)$")
 def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = None) -> pd.DataFrame:
     """Parse PLY bytes into a validated Gaussian table; ``source`` names the file in errors."""
     source = str(source)
-    try:
-        ply = PlyData.read(io.BytesIO(data))
-    except Exception as exc:  # plyfile raises several types for malformed or truncated files
-        raise AvatarInputError(source, _failed_field(exc), f"expected a readable PLY file ({type(exc).__name__}: {exc})") from exc
+    ply = read_ply(data, source)
     if is_compressed_ply(ply):  # SuperSplat / PlayCanvas compressed PLY: decoded to the same table
         return read_compressed_ply(ply, data, source, avatar_id)
     try:
@@ -68,6 +71,38 @@ def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = N
     if BINDING_PROPERTY in names:
         columns[gt.BINDING] = _binding(array[BINDING_PROPERTY], source)
     return gt.table_from_file(columns, data, source, avatar_id, degree)
+
+
+def read_ply(data: bytes, source: str | Path) -> PlyData:
+    """PLY bytes as a ``PlyData``: a zero-copy view where the layout allows (module docstring), else plyfile's reader."""
+    try:
+        fast = _binary_view(data)
+        return fast if fast is not None else PlyData.read(io.BytesIO(data))
+    except Exception as exc:  # plyfile raises several types for malformed or truncated files
+        raise AvatarInputError(
+            str(source), _failed_field(exc), f"expected a readable PLY file ({type(exc).__name__}: {exc})"
+        ) from exc
+
+
+def _binary_view(data: bytes) -> PlyData | None:
+    """Binary little-endian PLY of scalar properties: header by plyfile, records viewed in place; else None."""
+    stream = io.BytesIO(data)
+    ply = PlyData._parse_header(stream)  # plyfile's own header parser (what PlyData.read runs first)
+    if ply.text or ply.byte_order not in ("<", "=") or (ply.byte_order == "=" and sys.byteorder != "little"):
+        return None
+    offset = stream.tell()
+    layouts = []
+    for element in ply.elements:
+        if any(isinstance(p, PlyListProperty) for p in element.properties):
+            return None
+        dtype = element.dtype("<")
+        if element.count * dtype.itemsize > len(data) - offset:
+            return None  # truncated: plyfile reports where
+        layouts.append((element, dtype, offset))
+        offset += element.count * dtype.itemsize
+    for element, dtype, start in layouts:
+        element.data = np.frombuffer(data, dtype=dtype, count=element.count, offset=start)
+    return ply
 
 
 def write_gaussian_ply(table: pd.DataFrame) -> bytes:
@@ -151,6 +186,17 @@ def _binding(values: np.ndarray, source: str) -> np.ndarray:
 
 
 def read_binding_max(data: bytes, source: str | Path) -> int | None:
-    """The largest face index a PLY binds to (None for plain 3DGS): to tell whether the rig needs teeth."""
-    table = read_gaussian_ply(data, source)
-    return int(table[gt.BINDING].max()) if gt.BINDING in table.columns and len(table) else None
+    """The largest face index a PLY binds to (None for plain 3DGS): to tell whether the rig needs teeth.
+
+    Reads the header and the ``binding_0`` column only (checked as the full reader checks it); the
+    other properties are left to the point cloud's own dataset.
+    """
+    ply = read_ply(data, source)
+    try:
+        vertex = ply["vertex"]
+    except KeyError as exc:
+        raise AvatarInputError(str(source), "vertex", "expected a 'vertex' element holding the Gaussians") from exc
+    names = vertex.data.dtype.names or ()
+    if BINDING_PROPERTY not in names or not len(vertex.data):
+        return None
+    return int(_binding(vertex.data[BINDING_PROPERTY], str(source)).max())
