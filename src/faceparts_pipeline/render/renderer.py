@@ -1,4 +1,4 @@
-"""``render(splats, camera) -> image``: EWA projection in torch, tile compositing in numba.
+"""``render(splats, camera) -> image``: EWA projection and tile compositing, both in numba.
 
 On a machine with CUDA and the optional ``gsplat`` extra, ``backend="auto"`` hands the frame to
 gsplat's rasteriser instead; the CPU path never needs either.
@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from faceparts_pipeline.render.camera import Camera
-from faceparts_pipeline.render.projection import project
+from faceparts_pipeline.render.projection import ScreenGaussians, project_cpu
 from faceparts_pipeline.render.rasterize import TILE, bin_gaussians, composite
 from faceparts_pipeline.render.splats import Splats
 
@@ -54,25 +54,17 @@ def render(
         return Image(
             np.broadcast_to(bg, (camera.height, camera.width, 3)).copy(), np.zeros((camera.height, camera.width), np.float32)
         )
-    with torch.no_grad():
-        p = project(splats, camera)
-    xy = p.xy.numpy().astype(np.float32)
-    radius = p.radius.numpy().astype(np.float32)
-    order = np.argsort(p.depth.numpy(), kind="stable").astype(np.int64)
-    offsets, ids = bin_gaussians(xy, radius, order, camera.width, camera.height, TILE)
+    return composite_screen(project_cpu(splats, camera), camera, bg)
+
+
+def composite_screen(screen: ScreenGaussians, camera: Camera, background: np.ndarray) -> Image:
+    """Depth-sort, bin and composite projected Gaussians into a frame (the CPU path after projection)."""
+    order = np.argsort(screen.depth, kind="stable").astype(np.int64)
+    offsets, ids = bin_gaussians(screen.xy, screen.radius, order, camera.width, camera.height, TILE)
     rgb, alpha = composite(
-        offsets,
-        ids,
-        xy,
-        p.conic.numpy().astype(np.float32),
-        radius,
-        p.rgb.numpy().astype(np.float32),
-        p.opacity.numpy().astype(np.float32),
-        camera.width,
-        camera.height,
-        TILE,
-        bg,
-    )
+        offsets, ids, screen.xy, screen.conic, screen.radius, screen.rgb, screen.opacity,
+        camera.width, camera.height, TILE, np.asarray(background, dtype=np.float32),
+    )  # fmt: skip
     return Image(rgb, alpha)
 
 
