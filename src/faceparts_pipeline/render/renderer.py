@@ -28,7 +28,7 @@ class Image:
         return (np.clip(self.rgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
-def _gsplat_available() -> bool:
+def gsplat_available() -> bool:
     if not torch.cuda.is_available():
         return False
     try:
@@ -47,7 +47,7 @@ def render(
     """Render Gaussians seen by ``camera`` over a flat ``background`` colour."""
     if backend not in ("auto", "cpu", "gsplat"):
         raise ValueError(f"render backend: expected 'auto', 'cpu' or 'gsplat', found {backend!r}")
-    if backend == "gsplat" or (backend == "auto" and _gsplat_available()):
+    if backend == "gsplat" or (backend == "auto" and gsplat_available()):
         return _render_gsplat(splats, camera, background)
     bg = np.asarray(background, dtype=np.float32)
     if len(splats) == 0:

@@ -27,6 +27,7 @@ class TransferResult:
     merged: pd.DataFrame  # the edited avatar, triangle-local, target Gaussians first
     changes: pd.DataFrame  # per receiving triangle: added, target before, removed, dimmed
     transferred: np.ndarray  # row indices of the transferred Gaussians in ``merged``
+    kept: np.ndarray | None = None  # (len(target),) bool: the target's Gaussians still in ``merged`` (its first rows)
 
 
 def check_topology(source: Rig | None, target: Rig | None, source_id: str, target_id: str) -> None:
@@ -86,13 +87,14 @@ def merge_segment(
     seg_faces, seg_counts = np.unique(seg[gt.BINDING].to_numpy(), return_counts=True)
     tgt_binding = tgt[gt.BINDING].to_numpy()
     receiving = np.isin(tgt_binding, seg_faces)
+    kept = np.ones(len(tgt), dtype=bool)
     before = pd.Series(tgt_binding[receiving]).value_counts()
     removed = dimmed = pd.Series(dtype="int64")
     if strategy == "replacement":
         crowded = seg_faces[seg_counts > n]
         drop = np.isin(tgt_binding, crowded)
         removed = pd.Series(tgt_binding[drop]).value_counts()
-        tgt = tgt[~drop]
+        tgt, kept = tgt[~drop], ~drop
     else:
         alpha = 1.0 / (1.0 + np.exp(-tgt.loc[receiving, gt.OPACITY].to_numpy(np.float64)))
         scaled = np.clip(alpha * o, _MIN_OPACITY, 1 - _MIN_OPACITY)
@@ -114,7 +116,7 @@ def merge_segment(
     changes["dimmed"] = changes["face"].map(dimmed).fillna(0).astype(np.int64)
     changes["strategy"] = strategy
     transferred = np.arange(len(tgt), len(merged))
-    return TransferResult(merged, changes, transferred)
+    return TransferResult(merged, changes, transferred, kept)
 
 
 def transplant_rig(source: Rig, target: Rig, faces: np.ndarray) -> Rig:
