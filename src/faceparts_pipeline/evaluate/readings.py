@@ -41,8 +41,13 @@ class FaceModels:
 
 
 def read_faces(images: Mapping[str, np.ndarray | Callable[[], Any]], models: FaceModels) -> pd.DataFrame:
-    """Identity, blendshapes, pose and Inception features of every image (lists; None where not found)."""
-    rows, pixels = [], []
+    """Identity, blendshapes, pose and Inception features of every image (lists; None where not found).
+
+    Each image is loaded once; Inception runs on batches of ``models.inception.batch_size`` images as
+    they come (the same batches as over the whole set when the images share a size), so only one
+    batch of pixels is held at a time however large the set.
+    """
+    rows, features, batch = [], [], []
     for key in tqdm(sorted(images), desc="evaluate: face models", unit="image"):
         image = images[key]() if callable(images[key]) else images[key]  # PartitionedDataset hands loaders
         rgb = np.asarray(image.convert("RGB") if hasattr(image, "convert") else image)
@@ -59,8 +64,12 @@ def read_faces(images: Mapping[str, np.ndarray | Callable[[], Any]], models: Fac
                 "pose": None if analysis is None else analysis.pose.tolist(),
             }
         )
-        pixels.append(rgb)
-    features = models.inception.features(pixels)
+        if batch and (len(batch) == models.inception.batch_size or batch[0].shape != rgb.shape):
+            features.append(models.inception.features(batch))
+            batch = []
+        batch.append(rgb)
+    if batch:
+        features.append(models.inception.features(batch))
     table = pd.DataFrame(rows, columns=READING_COLUMNS[:-1])
-    table["inception"] = [f.tolist() for f in features]
+    table["inception"] = [f.tolist() for f in np.concatenate(features)] if features else []
     return table[READING_COLUMNS]
