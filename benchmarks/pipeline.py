@@ -45,6 +45,7 @@ from faceparts_pipeline.evaluate.render_set import render_evaluation_set
 from faceparts_pipeline.pipelines.segment import nodes, region_nodes
 from faceparts_pipeline.segment.inputs import build_features, globalize_avatar
 from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs
+from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
 
 ROOT = Path(__file__).resolve().parents[1]
 SEGMENT_GAUSSIANS = 100_000
@@ -123,11 +124,29 @@ def segment_benchmark(folder: Path) -> dict[str, float]:
     truth = avatar.ground_truth
     scores = s.time("score + metrics", nodes.score_segmentation, clusters, truth)
     s.time("score + metrics", nodes.segment_metrics, history, clusters, segments, {}, scores)
-    epochs = len(history)
+    epochs = len(history)  # the stop rule's, at most segment.training.epochs
     mean_iou = np.mean(list(scores["best_iou"].values()))
     print(f"segment: {SEGMENT_GAUSSIANS} Gaussians, {epochs} epochs, {len(segments)} segments, "
           f"ARI segments {scores['ari_segments']:.3f}, mean best IoU {mean_iou:.3f}")  # fmt: skip
-    return dict(s.seconds)
+    stages = dict(s.seconds)
+    stages["bf16_ratio"] = bf16_ratio(features, segment)
+    return stages
+
+
+def bf16_ratio(features: pd.DataFrame, segment: dict, rounds: int = 5) -> float:
+    """Median per-round ratio of a float32 epoch's seconds to a bf16-autocast epoch's (alternating, one process)."""
+    xyz = features[nodes.INPUT_COLUMNS].to_numpy(np.float32)
+    targets = features[nodes.FEATURE_NAMES].to_numpy(np.float32)
+    model = DisentanglerConfig.from_dict(segment["model"])
+    base = {**segment["training"], "epochs": 1, "stop_patience": 0}
+    seconds = {False: [], True: []}
+    for _ in range(rounds):
+        for bf16 in (False, True):
+            result = train_disentangler(xyz, targets, model, TrainingConfig(**{**base, "cpu_bf16": bf16}), progress=False)
+            seconds[bf16].append(result.epoch_seconds[0])
+    print(f"one epoch, {len(xyz)} Gaussians: float32 {statistics.median(seconds[False]):.2f} s, "
+          f"bf16 autocast {statistics.median(seconds[True]):.2f} s (medians of {rounds}, alternating)")  # fmt: skip
+    return statistics.median(f / b for f, b in zip(seconds[False], seconds[True], strict=True))
 
 
 def _truth_segments(avatar) -> pd.DataFrame:
@@ -202,11 +221,13 @@ def main() -> None:
     print(f"threads: torch {torch.get_num_threads()}")
     with tempfile.TemporaryDirectory() as tmp:
         stages = segment_benchmark(Path(tmp))
+    ratio = stages.pop("bf16_ratio")
     total = sum(stages.values())
     print(f"{'segment stage (one 100k head)':<36} {'seconds':>8}")
     for name, value in stages.items():
         print(f"{name:<36} {value:>8.2f}")
     print(f"{'total':<36} {total:>8.2f}")
+    print(f"training epoch float32 / bf16 autocast: {ratio:.2f}x")
     minutes = float("nan")
     if not args.skip_evaluate:
         per_frame, minutes = evaluate_benchmark()

@@ -24,6 +24,14 @@ segment:
     usage_weight: 0.0       # appendix losses, off as in the paper's main results
     sparsity_weight: 0.0
     seed: 0
+    # `epochs` is the most training runs (and the length of the tau schedule); it stops earlier once the loss
+    # has settled in the hard phase (from `hard_from`): no epoch among the last `stop_patience` beat the best
+    # earlier hard-phase epoch by more than `stop_min_delta` (relative), after at least `min_epochs`. The log
+    # says when and how many epochs it saved. stop_patience: 0 = always run `epochs`.
+    stop_patience: 5
+    stop_min_delta: 0.01
+    min_epochs: 10
+    cpu_bf16: false         # true: MLPs in bf16 autocast on the CPU (tables, loss, Adam stay float32; CUDA unchanged)
   dbscan:                   # group clustering inside each channel (the block keeps the paper's name)
     # DEPARTURE from the paper (which runs DBSCAN): "surface" = connected components over the mesh:
     # Gaussians of a channel are neighbours when their bound triangles are at most `surface_rings`

@@ -94,7 +94,8 @@ class Disentangler(nn.Module):
         self, inputs: PointInputs, ids: torch.Tensor, tau: float, hard: bool = False
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Reconstructed features and bottleneck weights of the points ``ids``."""
-        probs = self.bottleneck(self.logits(inputs, ids), tau, hard)
+        # the bottleneck samples in float32 also under bf16 autocast (a no-op for float32 logits)
+        probs = self.bottleneck(self.logits(inputs, ids).float(), tau, hard)
         return self.decoder(probs), probs
 
     @torch.no_grad()

@@ -1,7 +1,14 @@
-"""Training the disentangler: Adam on MSE (+ optional usage / sparsity terms), tau annealed to hard."""
+"""Training the disentangler: Adam on MSE (+ optional usage / sparsity terms), tau annealed to hard.
+
+Training stops once the loss has settled in the hard phase (:meth:`TrainingConfig.settled`) rather
+than always running ``epochs``, which stays the most it runs and the length of the tau schedule.
+``cpu_bf16`` runs the MLPs in bf16 autocast on the CPU (tables, loss and optimiser stay float32; off
+by default: it moves real-head scores by up to 0.04 either way); CUDA runs as before.
+"""
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -12,6 +19,8 @@ from tqdm.auto import tqdm
 
 from faceparts_pipeline.segment.losses import sparsity_loss, usage_loss
 from faceparts_pipeline.segment.model import Disentangler, DisentanglerConfig, PointInputs
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -28,6 +37,14 @@ class TrainingConfig:
     usage_weight: float = 0.0
     sparsity_weight: float = 0.0
     seed: int = 0
+    # stop once the loss has settled in the hard phase: no epoch among the last `stop_patience` beat the best
+    # earlier hard-phase epoch by more than `stop_min_delta` (relative), and at least `min_epochs` ran;
+    # stop_patience 0 = never stop early. (The soft phase is never judged: on real heads the loss plateaus
+    # there at tau ~0.3 and falls again once samples are hard, with the brows and beard forming late.)
+    stop_patience: int = 5
+    stop_min_delta: float = 0.01
+    min_epochs: int = 10
+    cpu_bf16: bool = False  # MLP matmuls in bf16 autocast on the CPU (labels then differ slightly: see README)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -37,6 +54,19 @@ class TrainingConfig:
             return self.tau_end
         return self.tau_start * (self.tau_end / self.tau_start) ** (epoch / (self.epochs - 1))
 
+    def hard_start(self) -> int:
+        """The first epoch with one-hot (straight-through) samples."""
+        return math.ceil(self.hard_from * self.epochs)
+
+    def settled(self, losses: list[float]) -> bool:
+        """Whether the per-epoch losses so far say training is done (deterministic: same losses, same answer)."""
+        p = self.stop_patience
+        hard = losses[self.hard_start() :]
+        if p < 1 or len(losses) < self.min_epochs or len(hard) < p + 1:
+            return False
+        before, recent = min(hard[:-p]), min(hard[-p:])
+        return recent > before * (1.0 - self.stop_min_delta)
+
 
 @dataclass
 class TrainingResult:
@@ -45,6 +75,7 @@ class TrainingResult:
     mse_history: list[float]
     channel_usage: np.ndarray  # fraction of Gaussians per channel (argmax labels)
     epoch_seconds: list[float]
+    stopped_early: bool = False  # the loss settled before ``epochs``
 
 
 def _optimizer(model: Disentangler, config: TrainingConfig) -> torch.optim.Optimizer:
@@ -71,6 +102,8 @@ def train_disentangler(
         raise ValueError(f"{len(xyz)} positions but {len(targets)} feature rows")
     if config.epochs < 1 or config.batch_size < 1:
         raise ValueError("segment training: epochs and batch_size must be positive")
+    if config.stop_patience < 0 or not 0.0 <= config.stop_min_delta < 1.0:
+        raise ValueError("segment training: expected stop_patience >= 0 and stop_min_delta in [0, 1)")
     torch.manual_seed(config.seed)
     inputs = PointInputs.build(xyz, model_config)
     # CUDA when present (the hash grid then runs as plain torch ops); the CPU path needs nothing more
@@ -80,17 +113,21 @@ def train_disentangler(
     optimizer = _optimizer(model, config)
     generator = torch.Generator().manual_seed(config.seed)
     n = len(inputs)
+    bf16 = config.cpu_bf16 and device.type == "cpu"
     losses, mses, seconds = [], [], []
+    stopped = False
     bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
     for epoch in bar:
         started = time.perf_counter()
         tau = config.tau(epoch)
-        hard = epoch >= config.hard_from * config.epochs
+        hard = epoch >= config.hard_start()
         order = torch.randperm(n, generator=generator)
         total = mse_total = 0.0
         for start in range(0, n, config.batch_size):
             ids = order[start : start + config.batch_size].sort().values  # sorted ids: cache-friendly gathers
-            recon, probs = model(inputs, ids, tau, hard)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                recon, probs = model(inputs, ids, tau, hard)
+            recon, probs = recon.float(), probs.float()
             mse = torch.mean((recon - target[ids.to(device)]) ** 2)
             loss = mse
             if config.usage_weight:
@@ -108,7 +145,18 @@ def train_disentangler(
         bar.set_postfix(loss=f"{losses[-1]:.4f}", tau=f"{tau:.2f}")
         if not math.isfinite(losses[-1]):
             raise FloatingPointError(f"{desc}: training diverged at epoch {epoch} (loss {losses[-1]}); lower segment.lr")
+        if epoch + 1 < config.epochs and config.settled(losses):
+            stopped = True
+            log.info(
+                "%s: loss settled at epoch %d (no epoch of the last %d beat the hard phase's earlier best %.5f by %.1f%%): "
+                "stopped, %d of %d epochs saved",
+                desc, epoch, config.stop_patience, min(losses[config.hard_start() : -config.stop_patience]),
+                100 * config.stop_min_delta,
+                config.epochs - epoch - 1, config.epochs,
+            )  # fmt: skip
+            break
+    bar.close()
     labels = model.label(inputs)
     usage = np.bincount(labels, minlength=model_config.k) / n
     model = model.cpu()
-    return TrainingResult(model, losses, mses, usage, seconds)
+    return TrainingResult(model, losses, mses, usage, seconds, stopped)

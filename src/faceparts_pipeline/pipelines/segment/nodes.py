@@ -38,9 +38,10 @@ def train_model(features: pd.DataFrame, params: dict[str, Any]) -> tuple[dict[st
     xyz, targets = _split(features)
     result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} disentangler")
     log.info(
-        "%s: trained k=%d for %d epochs, final loss %.5f, channel usage %s",
+        "%s: trained k=%d for %d of at most %d epochs, final loss %.5f, channel usage %s",
         avatar,
         model_config.k,
+        len(result.loss_history),
         training.epochs,
         result.loss_history[-1],
         np.round(result.channel_usage, 3).tolist(),
