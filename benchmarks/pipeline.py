@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import statistics
 import tempfile
 import time
@@ -35,6 +36,7 @@ import torch
 import yaml
 from kedro_datasets.pandas import ParquetDataset
 from PIL import Image as PILImage
+from plyfile import PlyData
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, ImageDataset, RigDataset, TorchModelDataset
@@ -43,6 +45,10 @@ from faceparts_pipeline.evaluate.protocol import TRANSFER, resolve_settings
 from faceparts_pipeline.evaluate.readings import FaceModels
 from faceparts_pipeline.evaluate.render_set import render_evaluation_set
 from faceparts_pipeline.pipelines.segment import nodes, region_nodes
+from faceparts_pipeline.ply_io import read_ply, write_gaussian_ply
+from faceparts_pipeline.render import orbit_camera
+from faceparts_pipeline.render.pictures import avatar_splats
+from faceparts_pipeline.render.projection import project, project_cpu
 from faceparts_pipeline.segment.inputs import build_features, globalize_avatar
 from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
@@ -149,6 +155,33 @@ def bf16_ratio(features: pd.DataFrame, segment: dict, rounds: int = 5) -> float:
     return statistics.median(f / b for f, b in zip(seconds[False], seconds[True], strict=True))
 
 
+def lever_ratios(rounds: int = 5) -> None:
+    """In one process, alternating: the old and new PLY decoding, and the torch and numba projections."""
+    avatar = synthesize_avatar("bench_00", 0, num_gaussians=SEGMENT_GAUSSIANS, num_timesteps=2, seed=42)
+    data = write_gaussian_ply(avatar.gaussians)
+    splats = avatar_splats(avatar.gaussians, avatar.rig, 0)
+    camera = orbit_camera(30.0, 5.0, size=512)
+    project_cpu(splats, camera)  # compiled once, before timing
+    pairs = {
+        "PLY decode: plyfile per element / zero-copy view": (
+            lambda: PlyData.read(io.BytesIO(data)), lambda: read_ply(data, "bench.ply")),
+        "projection 512 px: torch / numba": (lambda: project(splats, camera), lambda: project_cpu(splats, camera)),
+    }  # fmt: skip
+    for name, (old, new) in pairs.items():
+        ratios, olds, news = [], [], []
+        for _ in range(rounds if "PLY" not in name else 2):  # the old PLY path takes seconds a round
+            start = time.perf_counter()
+            with torch.no_grad():
+                old()
+            middle = time.perf_counter()
+            new()
+            end = time.perf_counter()
+            olds.append(middle - start)
+            news.append(end - middle)
+            ratios.append((middle - start) / (end - middle))
+        print(f"{name}: {statistics.median(olds):.3f} s / {statistics.median(news):.4f} s = {statistics.median(ratios):.0f}x")
+
+
 def _truth_segments(avatar) -> pd.DataFrame:
     """Head 0's true parts as a segment_gaussians table (``segment_id`` = part name)."""
     members = avatar.gaussians.copy()
@@ -218,7 +251,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skip-evaluate", action="store_true")
     args = parser.parse_args()
-    print(f"threads: torch {torch.get_num_threads()}")
+    print(f"threads: torch {torch.get_num_threads()}; load average {os.getloadavg()[0]:.1f} at the start")
+    lever_ratios()
     with tempfile.TemporaryDirectory() as tmp:
         stages = segment_benchmark(Path(tmp))
     ratio = stages.pop("bf16_ratio")
@@ -234,6 +268,7 @@ def main() -> None:
         print(f"{'evaluate, per frame (paper profile)':<36} {'seconds':>8}")
         for name, value in per_frame.items():
             print(f"{name:<36} {value:>8.3f}")
+    print(f"load average {os.getloadavg()[0]:.1f} at the end")
     print(f"segment_seconds_per_100k: {total:.1f}")
     print(f"paper_profile_minutes_estimate: {minutes:.1f}")
 
