@@ -69,7 +69,8 @@ class _LazyFrames:
         self._avatars: dict[str, tuple[pd.DataFrame, Rig] | _Edited] = {}
         self._splats: dict[tuple[str, int], Splats] = {}
         self._originals: dict[tuple[str, int, str], np.ndarray] = {}  # uint8 frames still to be used
-        self._uses = dict(uses)  # how many more times each original frame is needed
+        # how many more times each original frame is needed (only by its own key when edits render whole)
+        self._uses = dict(uses) if self._incremental else dict.fromkeys(uses, 1)
         self._total, self._bar = sum(uses.values()), None  # every key once
 
     def _avatar(self, folder: str):
