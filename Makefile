@@ -43,6 +43,7 @@ lint: $(STAMP)
 benchmark: $(STAMP)
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/hashgrid.py
+	$(PY) benchmarks/pipeline.py
 	$(PY) benchmarks/viewer.py
 
 viz: $(STAMP)
