@@ -225,7 +225,9 @@ def find_regions(
         left = face_frame(lifted, surface.frame.up).left if lifted is not None else surface.frame.left
         own = rig_labels(rig, region_map, left)
         has = own != ""
-        labels[~has & np.isin(labels, own[has])] = "skin"  # a region the rig has is taken whole from the rig
+        # a region the rig has is taken whole from the rig (isin on the few distinct names: on object arrays of
+        # every face it compared name by name, ~1 min for a 100k head)
+        labels[~has & np.isin(labels, np.unique(own[has].astype(str)))] = "skin"
         labels[has], origin[has] = own[has], ORIGIN_RIG
     if far is not None:
         far_labels = np.full(len(table), "", dtype=object)
