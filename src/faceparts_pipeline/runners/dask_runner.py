@@ -1,0 +1,320 @@
+"""Run a Kedro pipeline on a Dask cluster: every node one Dask task, submitted with its dependencies.
+
+Kedro's documented Dask deployment (a ``DaskRunner`` subclassing ``AbstractRunner``, a static
+``_run_node_distributed`` that rebuilds the hooks on the worker, ``as_completed`` on the node
+futures) brought to Kedro 1.7's runner API:
+
+* Datasets the catalog knows are loaded and saved *on the workers*, through a small catalog of the
+  node's own datasets sent with the task (so every worker must see the data root).
+* Memory datasets (no catalog entry: ``swap_plan``, per-source parts) are *passed through Dask*: a
+  task returns its memory outputs, the tasks that need them receive them as Dask dependencies,
+  worker to worker, never through this process. Dask keeps a result until its consumers are done
+  and recomputes it if the worker holding it dies.
+* Hooks: the session's hook plugins (kedro-mlflow's among them, holding the run it opened) are
+  copied to the worker and called there around the node, in a fresh thread so MLflow's per-thread
+  run stack starts clean: node parameters, metrics and artifacts land in the run that
+  ``before_pipeline_run`` opened, as with the sequential runner.
+* Faults: a node that raises stops the run (nothing new starts, running nodes finish) with
+  :class:`NodeFailedError` naming the node, its avatar (namespace) and the cause. A worker process
+  that dies mid-task is Dask's business: the scheduler re-runs the task on another worker
+  (``distributed.scheduler.allowed-failures``), and a re-run replaces the lost attempt's
+  half-saved versioned outputs of this run's version.
+
+Without an address a ``distributed.LocalCluster`` of worker processes is started, sized so that
+workers x threads <= cores, with torch / numba / OpenMP threads per task set so the product does not
+oversubscribe either; ``DASK_SCHEDULER_ADDRESS`` (or ``address``) connects to an existing scheduler.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections import Counter
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from itertools import chain
+from typing import TYPE_CHECKING, Any
+
+import cloudpickle
+import kedro.framework.project as kedro_project
+import mlflow
+import numba
+import torch
+from distributed import Client, LocalCluster, as_completed
+from distributed.diagnostics.plugin import WorkerPlugin
+from kedro.framework.hooks.manager import _create_hook_manager
+from kedro.io import DataCatalog, MemoryDataset
+from kedro.runner import AbstractRunner
+from kedro.runner.task import Task
+
+if TYPE_CHECKING:
+    from kedro.pipeline import Pipeline
+    from kedro.pipeline.node import Node
+    from pluggy import PluginManager
+
+ADDRESS_ENV = "DASK_SCHEDULER_ADDRESS"
+THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
+log = logging.getLogger(__name__)
+
+
+class NodeFailedError(RuntimeError):
+    """A node raised on a worker: which node, which avatar, and why (the original error is the cause)."""
+
+    def __init__(self, node: str, avatar: str | None, cause: BaseException):
+        self.node, self.avatar = node, avatar
+        where = f"avatar '{avatar}'" if avatar else "no avatar (a pipeline-wide node)"
+        super().__init__(f"node '{node}' failed for {where}: {type(cause).__name__}: {cause}")
+
+
+def available_cores() -> int:
+    """Cores this process may use (its CPU affinity where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
+
+
+def cluster_shape(cores: int, n_workers: int | None = None, threads_per_worker: int | None = None) -> tuple[int, int]:
+    """``(workers, threads per worker)`` with workers x threads <= ``cores``; default one thread per worker process.
+
+    Processes, not threads, by default: training and the numba renderer hold the GIL in places,
+    and one process per task keeps torch's and numba's thread pools apart.
+    """
+    for name, value in (("n_workers", n_workers), ("threads_per_worker", threads_per_worker)):
+        if value is not None and int(value) < 1:
+            raise ValueError(f"DaskRunner parameter '{name}': expected a positive integer, found {value!r}")
+    threads = int(threads_per_worker or 1)
+    workers = int(n_workers) if n_workers is not None else max(1, cores // threads)
+    if workers * threads > cores:
+        raise ValueError(
+            f"DaskRunner: {workers} workers x {threads} threads = {workers * threads} exceeds the {cores} cores here; "
+            "lower n_workers / threads_per_worker, or start workers elsewhere and pass the scheduler's address"
+        )
+    return workers, threads
+
+
+class ThreadLimits(WorkerPlugin):
+    """Caps torch's and numba's thread pools in every worker process (and the OpenMP / BLAS env)."""
+
+    name = "faceparts-thread-limits"
+
+    def __init__(self, threads: int):
+        self.threads = int(threads)
+
+    def setup(self, worker: Any) -> None:
+        apply_thread_limits(self.threads)
+
+
+def apply_thread_limits(threads: int) -> None:
+    """torch / numba / OpenMP threads of this process (numba cannot go above its launch-time pool)."""
+    for key in THREAD_ENV:
+        os.environ[key] = str(threads)
+    torch.set_num_threads(threads)
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+
+
+def _avatar_of(node: Node) -> str | None:
+    """The avatar a node works for: the first part of its namespace (``demo_00.train_disentangler``)."""
+    return node.namespace.split(".")[0] if node.namespace else None
+
+
+def _is_memory(catalog: Any, name: str) -> bool:
+    return isinstance(catalog.get(name, fallback_to_runtime_pattern=True), MemoryDataset) and not name.startswith("params:")
+
+
+_BOOTSTRAPPED: set[str] = set()
+
+
+def _bootstrap(package_name: str | None) -> None:
+    """Configure the Kedro project once per worker process (settings, logging), as Kedro's ParallelRunner does."""
+    if package_name and package_name not in _BOOTSTRAPPED:
+        kedro_project.configure_project(package_name)
+        kedro_project.configure_logging(kedro_project.LOGGING)  # type: ignore[arg-type]
+        _BOOTSTRAPPED.add(package_name)
+
+
+def _replace_lost_attempt(node: Node, catalog: DataCatalog) -> None:
+    """Remove this run's versioned outputs a killed earlier attempt of this task left (Kedro refuses to overwrite them)."""
+    for name in node.outputs:
+        dataset = catalog.get(name)
+        inner = getattr(dataset, "_dataset", dataset)  # kedro-mlflow wraps some datasets
+        get_path, fs = getattr(inner, "_get_save_path", None), getattr(inner, "_fs", None)
+        if get_path is None or fs is None or getattr(inner, "_version", None) is None:
+            continue
+        path = str(get_path())
+        if fs.exists(path):
+            log.warning("node %s: removing %s, left by an earlier attempt of this run (its worker was lost)", node.name, path)
+            fs.rm(path, recursive=True)
+
+
+def _run_node_distributed(  # noqa: PLR0913
+    node: Node,
+    catalog: DataCatalog,
+    plugins: bytes,
+    tracking_uri: str | None,
+    package_name: str | None,
+    is_async: bool,
+    run_id: str | None,
+    memory_outputs: list[str],
+    *upstream: dict[str, Any],
+) -> dict[str, Any]:
+    """Run one node on a worker with the session's hooks; return its memory outputs for the tasks that need them."""
+    _bootstrap(package_name)
+    if tracking_uri:
+        mlflow.set_tracking_uri(tracking_uri)
+    for results in upstream:
+        for name, data in results.items():
+            if name in node.inputs:
+                catalog[name] = MemoryDataset(data, copy_mode="assign")
+    hook_manager = _create_hook_manager()
+    for name, plugin in cloudpickle.loads(plugins):
+        hook_manager.register(plugin, name=name)
+    _replace_lost_attempt(node, catalog)
+    task = Task(node=node, catalog=catalog, hook_manager=hook_manager, is_async=is_async, run_id=run_id)
+    with ThreadPoolExecutor(1, thread_name_prefix="kedro-node") as thread:  # a clean MLflow run stack per node
+        thread.submit(task.execute).result()
+    return {name: catalog.load(name) for name in memory_outputs}
+
+
+def _executing(dask_worker: Any, keys: set[str]) -> int:
+    """How many of ``keys`` are still running on this worker (cancelled ones run to their end)."""
+    busy = ("executing", "long-running", "cancelled", "resumed")
+    return sum(1 for key, ts in dask_worker.state.tasks.items() if key in keys and ts.state in busy)
+
+
+class DaskRunner(AbstractRunner):
+    """Kedro runner that runs every node as a Dask distributed task.
+
+    ``kedro run --pipeline=segment --runner=faceparts_pipeline.runners.DaskRunner``, optionally
+    ``--runner-params "n_workers=2,threads_per_worker=1"`` (local cluster) or
+    ``address=tcp://host:8786`` (else ``DASK_SCHEDULER_ADDRESS``) for an existing scheduler.
+    """
+
+    def __init__(  # noqa: PLR0913
+        self,
+        address: str | None = None,
+        n_workers: int | None = None,
+        threads_per_worker: int | None = None,
+        task_threads: int | None = None,
+        is_async: bool = False,
+    ):
+        """``task_threads``: torch / numba threads per task (default on a local cluster: cores / (workers x threads))."""
+        super().__init__(is_async=is_async)
+        self._address = address or os.environ.get(ADDRESS_ENV) or None
+        if self._address:
+            self._shape = None
+        else:
+            self._shape = cluster_shape(available_cores(), n_workers, threads_per_worker)
+        self._task_threads = int(task_threads) if task_threads is not None else None
+
+    def _get_executor(self, max_workers: int) -> None:
+        return None  # Dask schedules; AbstractRunner's executor loop is not used
+
+    @contextmanager
+    def _client(self) -> Iterator[Client]:
+        if self._address:
+            self._logger.info("DaskRunner: connecting to the scheduler at %s", self._address)
+            with Client(self._address) as client:
+                if self._task_threads:
+                    client.register_plugin(ThreadLimits(self._task_threads))
+                yield client
+            return
+        workers, threads = self._shape
+        task_threads = self._task_threads or max(1, available_cores() // (workers * threads))
+        env = dict.fromkeys(THREAD_ENV, str(task_threads))
+        self._logger.info(
+            "DaskRunner: local cluster of %d worker processes x %d threads, %d torch/numba threads per task",
+            workers, threads, task_threads,
+        )  # fmt: skip
+        with (
+            LocalCluster(n_workers=workers, threads_per_worker=threads, processes=True, env=env) as cluster,
+            Client(cluster) as client,
+        ):
+            client.register_plugin(ThreadLimits(task_threads))
+            yield client
+
+    def _run(
+        self,
+        pipeline: Pipeline,
+        catalog: DataCatalog,
+        hook_manager: PluginManager | None = None,
+        run_id: str | None = None,
+    ) -> None:
+        """Submit every node with its dependencies, then follow them ``as_completed``."""
+        nodes = pipeline.nodes
+        load_counts = Counter(chain.from_iterable(n.inputs for n in nodes))
+        memory = {name for name in pipeline.datasets() if _is_memory(catalog, name)}
+        plugins = cloudpickle.dumps(list(hook_manager.list_name_plugin()) if hook_manager else [])
+        tracking_uri = _tracking_uri()
+        dependencies = pipeline.node_dependencies
+        consumers = {n: {c for c in nodes if n in dependencies[c]} for n in nodes}
+        with self._client() as client:
+            futures, node_of = {}, {}
+            for node in nodes:  # topologically sorted: every dependency is submitted first
+                own = {name: catalog.get(name) for name in (*node.inputs, *node.outputs) if name not in memory}
+                sub_catalog = DataCatalog(datasets=own)
+                for name in node.outputs:
+                    if name in memory:
+                        sub_catalog[name] = MemoryDataset(copy_mode="assign")
+                future = client.submit(
+                    _run_node_distributed,
+                    node, sub_catalog, plugins, tracking_uri, kedro_project.PACKAGE_NAME, self._is_async, run_id,
+                    [o for o in node.outputs if o in memory],
+                    *(futures[d] for d in dependencies[node]),
+                    key=f"{node.name}-{run_id or id(pipeline)}",
+                    pure=False,
+                )  # fmt: skip
+                futures[node], node_of[future.key] = future, node
+            self._logger.info("DaskRunner: %d nodes submitted to %s", len(nodes), client.dashboard_link or client)
+            self._follow(client, pipeline, catalog, futures, node_of, consumers, load_counts, memory)
+
+    def _follow(  # noqa: PLR0913
+        self,
+        client: Client,
+        pipeline: Pipeline,
+        catalog: DataCatalog,
+        futures: dict,
+        node_of: dict,
+        consumers: dict,
+        load_counts: Counter,
+        memory: set[str],
+    ) -> None:
+        done: set[Node] = set()
+        free_memory_outputs = pipeline.outputs() & memory
+        for future in as_completed(list(futures.values())):
+            node = node_of[future.key]
+            if future.status != "finished":
+                cause = future.exception()
+                self._stop(client, futures, done)
+                self._suggest_resume_scenario(pipeline, done, catalog)
+                raise NodeFailedError(node.name, _avatar_of(node), cause) from cause
+            done.add(node)
+            self._logger.info("Completed node: %s", node.name)
+            self._logger.info("Completed %d out of %d tasks", len(done), len(futures))
+            wanted = free_memory_outputs & set(node.outputs)
+            if wanted:  # only the pipeline's own memory outputs come back here
+                for name, data in future.result().items():
+                    if name in wanted:
+                        catalog.save(name, data)
+            for upstream in [node, *(d for d in pipeline.node_dependencies[node])]:
+                if upstream in done and consumers[upstream] <= done:
+                    futures[upstream].release()  # Dask may forget its result now
+            self._release_datasets(node, catalog, load_counts, pipeline)
+
+    def _stop(self, client: Client, futures: dict, done: set) -> None:
+        """Start nothing more, and wait for the nodes already running to finish their saves."""
+        remaining = [f for n, f in futures.items() if n not in done and not f.done()]
+        client.cancel(remaining)
+        keys = {f.key for f in remaining}
+        deadline = time.monotonic() + 600
+        while keys and time.monotonic() < deadline:
+            if not sum(client.run(_executing, keys=keys).values()):
+                break
+            time.sleep(0.2)
+
+
+def _tracking_uri() -> str | None:
+    """The MLflow tracking URI this process uses (kedro-mlflow resolved it), for the workers to log to."""
+    return mlflow.get_tracking_uri()
