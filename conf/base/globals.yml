@@ -1,3 +1,9 @@
+# Where every dataset of conf/base/catalog.yml lives: a folder (relative to the project, or absolute)
+# or an fsspec URL (s3://bucket/faceparts with s3fs, gs://... with gcsfs). Override it in
+# conf/local/globals.yml, with the FACEPARTS_DATA_ROOT environment variable, or per run with
+# `kedro run --params data_root=...`. On a Dask cluster it must be a root every worker sees.
+data_root: ${oc.env:FACEPARTS_DATA_ROOT,data}
+
 # Paths to your own FLAME files, for GaussianAvatars avatars that come with flame_param.npz.
 # FLAME is licensed (https://flame.is.tue.mpg.de): it never ships with this project. Set the paths
 # in conf/local/globals.yml (git-ignored), e.g.

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from kedro.pipeline import Pipeline
 
 from faceparts_pipeline.pipelines import evaluate, segment, swap, sweep, synthesize
-from faceparts_pipeline.project_config import configured_avatar_ids, demo_avatar_ids, load_parameters, project_path
+from faceparts_pipeline.project_config import configured_avatar_ids, data_exists, data_root, demo_avatar_ids, load_parameters
 
 
 def register_pipelines() -> dict[str, Pipeline]:
@@ -15,14 +13,18 @@ def register_pipelines() -> dict[str, Pipeline]:
     params = load_parameters()
     demo = demo_avatar_ids(params)
     avatars = configured_avatar_ids(params)
-    raw = Path(project_path()) / "data" / "01_raw" / "avatars"
+    root = data_root()
+
+    def has_truth(avatar: str) -> bool:
+        return data_exists(root, f"01_raw/avatars/{avatar}/ground_truth.parquet")
+
     # demo avatars get their ground truth from synthesize; other avatars are scored if they ship one
-    scored = {a for a in avatars if a in demo or (raw / a / "ground_truth.parquet").exists()}
+    scored = {a for a in avatars if a in demo or has_truth(a)}
     synth = synthesize.create_pipeline(demo)
     seg = segment.create_pipeline(avatars, scored)
     transfer = swap.create_pipeline(avatars)
     swept = (params.get("sweep") or {}).get("avatars") or avatars
-    grid = sweep.create_pipeline(list(swept), scored | {a for a in swept if (raw / a / "ground_truth.parquet").exists()})
+    grid = sweep.create_pipeline(list(swept), scored | {a for a in swept if has_truth(a)})
     evaluated = (params.get("evaluate") or {}).get("avatars") or avatars
     scoring = evaluate.create_pipeline(list(evaluated))
     return {

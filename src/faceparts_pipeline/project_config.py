@@ -10,7 +10,9 @@ import os
 from pathlib import Path
 from typing import Any
 
+import fsspec
 from kedro.config import OmegaConfigLoader
+from omegaconf.resolvers import oc
 
 
 def project_path() -> Path:
@@ -25,9 +27,32 @@ def run_env() -> str:
 
 def load_parameters(path: Path | None = None, env: str | None = None) -> dict[str, Any]:
     """The merged ``parameters*`` config of the project at ``path`` (default: :func:`project_path`) in ``env``."""
+    return dict(_loader(path, env)["parameters"])
+
+
+def _loader(path: Path | None, env: str | None) -> OmegaConfigLoader:
     path = Path(path or project_path())
-    loader = OmegaConfigLoader(conf_source=str(path / "conf"), base_env="base", default_run_env="local", env=env or run_env())
-    return dict(loader["parameters"])
+    return OmegaConfigLoader(
+        conf_source=str(path / "conf"),
+        base_env="base",
+        default_run_env="local",
+        env=env or run_env(),
+        custom_resolvers={"oc.env": oc.env},
+    )
+
+
+def data_root(path: Path | None = None, env: str | None = None) -> str:
+    """The data root the catalog's paths start at (``data_root`` in globals; a relative one is under the project)."""
+    root = str(_loader(path, env)["globals"].get("data_root") or "data")
+    if "://" in root or Path(root).is_absolute():
+        return root
+    return str(Path(path or project_path()) / root)
+
+
+def data_exists(root: str, relative: str) -> bool:
+    """Whether ``root/relative`` exists, on a local folder or any fsspec URL."""
+    fs, base = fsspec.core.url_to_fs(root)
+    return bool(fs.exists(f"{base.rstrip('/')}/{relative}"))
 
 
 def demo_avatar_ids(params: dict[str, Any]) -> list[str]:
