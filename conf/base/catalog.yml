@@ -1,15 +1,21 @@
 # Every avatar is its own namespace: "{avatar}.<dataset>" resolves through these factories,
 # so one avatar or a hundred run through the same pipeline definition.
+#
+# Every path starts at the data root: `data_root` in conf/*/globals.yml (default `data`), or per run
+# `kedro run --params data_root=/shared/faceparts` (or an fsspec URL such as s3://bucket/faceparts with
+# s3fs installed). On a Dask cluster the workers load and save through these paths, so the root must
+# be one that every worker sees (a shared folder, an object store), not a relative local path.
+_root: ${runtime_params:data_root,${globals:data_root}}
 
 "{avatar}.point_cloud":
   type: faceparts_pipeline.datasets.AvatarPLYDataset
-  filepath: data/01_raw/avatars/{avatar}/point_cloud.ply
+  filepath: ${_root}/01_raw/avatars/{avatar}/point_cloud.ply
   lam_clip: ${globals:lam.clip,null}  # LAM avatars (a *.zip with skin.glb + offset.ply) when there is no PLY
   lam_timesteps: ${globals:lam.timesteps,20}
 
 "{avatar}.rig":  # rig.npz, else flame_param.npz posed with your FLAME model, else a LAM avatar, else none (plain 3DGS)
   type: faceparts_pipeline.datasets.RigDataset
-  filepath: data/01_raw/avatars/{avatar}/rig.npz
+  filepath: ${_root}/01_raw/avatars/{avatar}/rig.npz
   flame_model: ${globals:flame.model}
   flame_masks: ${globals:flame.masks}
   lam_clip: ${globals:lam.clip,null}
@@ -17,30 +23,30 @@
 
 "{avatar}.ground_truth":
   type: pandas.ParquetDataset
-  filepath: data/01_raw/avatars/{avatar}/ground_truth.parquet
+  filepath: ${_root}/01_raw/avatars/{avatar}/ground_truth.parquet
 
 "{avatar}.contact_sheet":
   type: faceparts_pipeline.datasets.ImageDataset
-  filepath: data/08_reporting/{avatar}/contact_sheet.png
+  filepath: ${_root}/08_reporting/{avatar}/contact_sheet.png
 
 "{avatar}.part_sheet":
   type: faceparts_pipeline.datasets.ImageDataset
-  filepath: data/08_reporting/{avatar}/ground_truth_parts.png
+  filepath: ${_root}/08_reporting/{avatar}/ground_truth_parts.png
 
 "{avatar}.animation":
   type: faceparts_pipeline.datasets.AnimationDataset
-  filepath: data/08_reporting/{avatar}/animation.gif
+  filepath: ${_root}/08_reporting/{avatar}/animation.gif
   fps: 8
 
 # --- segment -------------------------------------------------------------------------------
 "{avatar}.regions":  # one face region per rig face (per Gaussian for a plain capture): the rig's own, else landmarks
   type: pandas.ParquetDataset
-  filepath: data/03_primary/{avatar}/regions.parquet
+  filepath: ${_root}/03_primary/{avatar}/regions.parquet
   versioned: true
 
 "{avatar}.gaussian_regions":  # the region of every Gaussian (by position where it lies far from its face)
   type: pandas.ParquetDataset
-  filepath: data/03_primary/{avatar}/gaussian_regions.parquet
+  filepath: ${_root}/03_primary/{avatar}/gaussian_regions.parquet
   versioned: true
 
 "{avatar}.regions_sheet":
@@ -48,113 +54,114 @@
   artifact_path: "{avatar}"
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
-    filepath: data/08_reporting/{avatar}/regions.png
+    filepath: ${_root}/08_reporting/{avatar}/regions.png
 
 "{avatar}.region_scores":  # landmark regions against the rig's own (demo heads, FLAME masks): IoU per region
   type: json.JSONDataset
-  filepath: data/08_reporting/{avatar}/region_scores.json
+  filepath: ${_root}/08_reporting/{avatar}/region_scores.json
 
 "{avatar}.global_gaussians":
   type: pandas.ParquetDataset
-  filepath: data/02_intermediate/{avatar}/global_gaussians.parquet
+  filepath: ${_root}/02_intermediate/{avatar}/global_gaussians.parquet
 
 "{avatar}.features":
   type: pandas.ParquetDataset
-  filepath: data/04_feature/{avatar}/features.parquet
+  filepath: ${_root}/04_feature/{avatar}/features.parquet
 
 "{avatar}.disentangler":
   type: faceparts_pipeline.datasets.TorchModelDataset
-  filepath: data/06_models/{avatar}/disentangler.pt
+  filepath: ${_root}/06_models/{avatar}/disentangler.pt
   versioned: true
 
 "{avatar}.training_history":
   type: pandas.ParquetDataset
-  filepath: data/06_models/{avatar}/training_history.parquet
+  filepath: ${_root}/06_models/{avatar}/training_history.parquet
   versioned: true
 
 "{avatar}.channels":
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/{avatar}/channels.parquet
+  filepath: ${_root}/07_model_output/{avatar}/channels.parquet
   versioned: true
 
 "{avatar}.clusters":
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/{avatar}/clusters.parquet
+  filepath: ${_root}/07_model_output/{avatar}/clusters.parquet
   versioned: true
 
 "{avatar}.segments":
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/{avatar}/segments.parquet
+  filepath: ${_root}/07_model_output/{avatar}/segments.parquet
   versioned: true
 
 "{avatar}.segment_gaussians":
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/{avatar}/segment_gaussians.parquet
+  filepath: ${_root}/07_model_output/{avatar}/segment_gaussians.parquet
   versioned: true
 
 "{avatar}.segment_plys":
   type: partitions.PartitionedDataset
-  path: data/07_model_output/{avatar}/segments
+  path: ${_root}/07_model_output/{avatar}/segments
   dataset: faceparts_pipeline.datasets.AvatarPLYDataset
   filename_suffix: .ply
 
 "{avatar}.segmentation_scores":
   type: json.JSONDataset
-  filepath: data/08_reporting/{avatar}/segmentation_scores.json
+  filepath: ${_root}/08_reporting/{avatar}/segmentation_scores.json
 
 "{avatar}.segment_sheet":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   artifact_path: "{avatar}"
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
-    filepath: data/08_reporting/{avatar}/segments.png
+    filepath: ${_root}/08_reporting/{avatar}/segments.png
 
 "{avatar}.segment_metrics":
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: "{avatar}"
 
-# --- swap: outputs are partitioned by transfer name (<source>__<segments>__<target>); model
-# outputs carry a version folder (<transfer>/<file>/<version>/<file>, Kedro's versioned layout); pictures and
-# checks one folder per run (<transfer>/<version>/<file>, the same version), so reruns keep earlier ones
-swap_point_clouds:  # the edited avatars, GaussianAvatars format: segment them like any avatar
+# --- swap: one task per target avatar ("<target>.transfer_onto"), so every output is per target;
+# all targets share the folders, partitioned by transfer name (<source>__<segments>__<target>). Model
+# outputs carry a version folder (<transfer>/<file>/<version>/<file>, Kedro's versioned layout); pictures
+# and checks one folder per run (<transfer>/<version>/<file>, the same version), so reruns keep earlier ones
+"{avatar}.swap_point_clouds":  # the edited avatars, GaussianAvatars format: segment them like any avatar
   type: partitions.PartitionedDataset
-  path: data/07_model_output/swaps
+  path: ${_root}/07_model_output/swaps
   dataset: faceparts_pipeline.datasets.AvatarPLYDataset
   filename_suffix: /point_cloud.ply
 
-swap_rigs:
+"{avatar}.swap_rigs":
   type: partitions.PartitionedDataset
-  path: data/07_model_output/swaps
+  path: ${_root}/07_model_output/swaps
   dataset: faceparts_pipeline.datasets.RigDataset
   filename_suffix: /rig.npz
 
-swap_global_plys:  # standard 3DGS at swap.timestep, for splat viewers
+"{avatar}.swap_global_plys":  # standard 3DGS at swap.timestep, for splat viewers
   type: partitions.PartitionedDataset
-  path: data/07_model_output/swaps
+  path: ${_root}/07_model_output/swaps
   dataset: faceparts_pipeline.datasets.AvatarPLYDataset
   filename_suffix: /global.ply
 
-swap_changes:
+"{avatar}.swap_changes":
   type: partitions.PartitionedDataset
-  path: data/07_model_output/swaps
+  path: ${_root}/07_model_output/swaps
   dataset: pandas.ParquetDataset
   filename_suffix: /changes.parquet
 
-swap_checks:
+"{avatar}.swap_checks":
   type: partitions.PartitionedDataset
-  path: data/08_reporting/swaps
+  path: ${_root}/08_reporting/swaps
   dataset: json.JSONDataset
   filename_suffix: /ground_truth_check.json
 
-swap_sheets:
+"{avatar}.swap_sheets":
   type: partitions.PartitionedDataset
-  path: data/08_reporting/swaps
+  path: ${_root}/08_reporting/swaps
   dataset: faceparts_pipeline.datasets.ImageDataset
   filename_suffix: /before_after.png
 
-swap_animations:
+"{avatar}.swap_animations":
   type: partitions.PartitionedDataset
-  path: data/08_reporting/swaps
+  path: ${_root}/08_reporting/swaps
   dataset: faceparts_pipeline.datasets.AnimationDataset
   filename_suffix: /animation.gif
 
@@ -162,18 +169,18 @@ swap_animations:
 # (or evaluate) it; these more specific patterns win over "{avatar}.point_cloud" / "{avatar}.rig".
 "swap_{transfer}.point_cloud":
   type: faceparts_pipeline.datasets.AvatarPLYDataset
-  filepath: data/07_model_output/swaps/{transfer}/point_cloud.ply
+  filepath: ${_root}/07_model_output/swaps/{transfer}/point_cloud.ply
   versioned: true
 
 "swap_{transfer}.rig":
   type: faceparts_pipeline.datasets.RigDataset
-  filepath: data/07_model_output/swaps/{transfer}/rig.npz
+  filepath: ${_root}/07_model_output/swaps/{transfer}/rig.npz
   versioned: true
 
 # --- sweep ---------------------------------------------------------------------------------
 "{avatar}.sweep_cells":
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/{avatar}/sweep_cells.parquet
+  filepath: ${_root}/07_model_output/{avatar}/sweep_cells.parquet
   versioned: true
 
 "{avatar}.sweep_sheet":
@@ -181,46 +188,51 @@ swap_animations:
   artifact_path: "{avatar}"
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
-    filepath: data/08_reporting/{avatar}/sweep_segments_by_k.png
+    filepath: ${_root}/08_reporting/{avatar}/sweep_segments_by_k.png
 
 sweep_summary:
   type: pandas.ParquetDataset
-  filepath: data/08_reporting/sweep/summary.parquet
+  filepath: ${_root}/08_reporting/sweep/summary.parquet
   versioned: true
 
 sweep_summary_csv:  # the same table, readable in the MLflow UI's artifact view
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
     type: pandas.CSVDataset
-    filepath: data/08_reporting/sweep/summary.csv
+    filepath: ${_root}/08_reporting/sweep/summary.csv
 
 sweep_plot_k:
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
-    filepath: data/08_reporting/sweep/metrics_vs_k.png
+    filepath: ${_root}/08_reporting/sweep/metrics_vs_k.png
 
 sweep_plot_eps:
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
-    filepath: data/08_reporting/sweep/metrics_vs_eps.png
+    filepath: ${_root}/08_reporting/sweep/metrics_vs_eps.png
 
 # --- evaluate (paper Table 1): renders of this run, readings and scores versioned -------------
 evaluation_plan:
   type: json.JSONDataset
-  filepath: data/08_reporting/evaluation/plan.json
+  filepath: ${_root}/08_reporting/evaluation/plan.json
 
-evaluation_renders:  # original/<avatar>/t<t>_<view>.png and edited/<pair>/t<t>_<view>.png
-  type: partitions.PartitionedDataset
-  path: data/07_model_output/evaluation/renders
+"{avatar}.evaluation_renders":  # one folder per target: original/<avatar>/t<t>_<view>.png, edited/<pair>/t<t>_<view>.png
+  type: faceparts_pipeline.datasets.partitions.MaybeEmptyPartitionedDataset
+  path: ${_root}/07_model_output/evaluation/renders/{avatar}
   dataset: faceparts_pipeline.datasets.ImageDataset
   filename_suffix: .png
   overwrite: true  # the set of this run only: stale pairs must not be read back
 
-evaluation_readings:  # one row per render: identity, blendshapes, pose, Inception features
+"{avatar}.evaluation_readings":  # the face models' readings of one target's renders
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/evaluation/readings.parquet
+  filepath: ${_root}/07_model_output/evaluation/{avatar}/readings.parquet
+  versioned: true
+
+evaluation_readings:  # every target's readings, one row per render: identity, blendshapes, pose, Inception features
+  type: pandas.ParquetDataset
+  filepath: ${_root}/07_model_output/evaluation/readings.parquet
   versioned: true
 
 evaluation_models:  # which model produced which metric (they are not the paper's)
@@ -228,16 +240,16 @@ evaluation_models:  # which model produced which metric (they are not the paper'
   artifact_path: evaluation
   dataset:
     type: json.JSONDataset
-    filepath: data/08_reporting/evaluation/models.json
+    filepath: ${_root}/08_reporting/evaluation/models.json
 
 evaluation_frames:  # one row per (pair, timestep, view): ID, AED, APD and what was detected
   type: pandas.ParquetDataset
-  filepath: data/07_model_output/evaluation/frame_scores.parquet
+  filepath: ${_root}/07_model_output/evaluation/frame_scores.parquet
   versioned: true
 
 evaluation_table:
   type: pandas.ParquetDataset
-  filepath: data/08_reporting/evaluation/table1.parquet
+  filepath: ${_root}/08_reporting/evaluation/table1.parquet
   versioned: true
 
 evaluation_table_md:
@@ -245,7 +257,7 @@ evaluation_table_md:
   artifact_path: evaluation
   dataset:
     type: text.TextDataset
-    filepath: data/08_reporting/evaluation/table1.md
+    filepath: ${_root}/08_reporting/evaluation/table1.md
 
 evaluation_metrics:
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
@@ -256,4 +268,4 @@ evaluation_sheet:
   artifact_path: evaluation
   dataset:
     type: faceparts_pipeline.datasets.ImageDataset
-    filepath: data/08_reporting/evaluation/originals_and_edits.png
+    filepath: ${_root}/08_reporting/evaluation/originals_and_edits.png

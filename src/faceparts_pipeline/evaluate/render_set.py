@@ -65,17 +65,23 @@ class _LazyFrames:
 
 
 def render_evaluation_set(
-    plan: list[dict[str, Any]], avatar: Callable[[str], dict[str, Any]], settings: dict[str, Any]
+    plan: list[dict[str, Any]],
+    avatar: Callable[[str], dict[str, Any]],
+    settings: dict[str, Any],
+    originals: list[str] | None = None,
 ) -> dict[str, Callable[[], np.ndarray]]:
     """RGB uint8 renders, each behind a loader, keyed ``original/<avatar>/t<t>_<view>`` and ``edited/<pair>/t<t>_<view>``.
 
     ``avatar(id)`` returns that avatar's ``point_cloud``, ``rig``, ``segments`` and ``segment_gaussians``.
     Frames are rendered when asked for (Kedro's lazy saving writes them one by one, so a paper-sized
-    set never sits in memory), and each original once however many pairs use it.
+    set never sits in memory), and each original once however many pairs use it. ``originals``
+    limits which unmodified avatars are rendered (default: every source and target of ``plan``);
+    of a source outside it only ``rig`` and ``segment_gaussians`` are asked for.
     """
     background = tuple(float(c) for c in settings["background"])
     pairs = {f"edited/{p['name']}": p for p in plan if p["kind"] == TRANSFER}
-    originals = list(dict.fromkeys([a for p in plan for a in (p["source"], p["target"])]))
+    if originals is None:
+        originals = list(dict.fromkeys([a for p in plan for a in (p["source"], p["target"])]))
     for pair in pairs.values():
         check_topology(avatar(pair["source"])["rig"], avatar(pair["target"])["rig"], pair["source"], pair["target"])
 
@@ -90,9 +96,10 @@ def render_evaluation_set(
         return edited.merged, tgt["rig"]
 
     folders = {f"original/{a}": a for a in originals} | {folder: p["target"] for folder, p in pairs.items()}
-    steps = {a: evaluation_timesteps(avatar(a)["rig"], int(settings["timesteps"])) for a in originals}
+    owners = list(dict.fromkeys(folders.values()))
+    steps = {a: evaluation_timesteps(avatar(a)["rig"], int(settings["timesteps"])) for a in owners}
     # the target's head frame places the cameras of its original and of every edit of it
-    framing = {a: evaluation_cameras(avatar(a)["rig"], avatar(a)["point_cloud"], settings) for a in originals}
+    framing = {a: evaluation_cameras(avatar(a)["rig"], avatar(a)["point_cloud"], settings) for a in owners}
     cameras = {folder: framing[owner] for folder, owner in folders.items()}
     keys = {
         frame_key(folder, t, view): (folder, t, view)

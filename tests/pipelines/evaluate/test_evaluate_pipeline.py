@@ -40,7 +40,8 @@ def test_evaluate_writes_table1_and_brackets_transfers_between_control_and_refer
     assert missed == int((~frames["face_found_original"] | ~frames["face_found_edited"]).sum())  # counted, not filled
     assert markdown.count("| control: same avatar | 0.000 (0.000) | 0.000 (0.000) | 1.000 (0.000) | 0.000") == 1
     renders = project / "data" / "07_model_output" / "evaluation" / "renders"
-    assert len(list((renders / "original").rglob("*.png"))) == 2 * 2  # each original once: 2 avatars x 2 frames
+    originals = [p for p in renders.rglob("*.png") if p.parent.parent.name == "original"]  # renders/<target>/original/<avatar>
+    assert len(originals) == 2 * 2  # each original once: 2 avatars x 2 frames
     client = tracking_client()
     run = latest_run(client, "evaluate")
     assert run.data.metrics["evaluate.control.id_mean"] == pytest.approx(1.0, abs=1e-12)

@@ -1,4 +1,10 @@
-"""Thin nodes over :mod:`faceparts_pipeline.evaluate`."""
+"""Thin nodes over :mod:`faceparts_pipeline.evaluate`: one unit per target avatar, then Table 1.
+
+Each avatar's ``prepare_evaluation_source`` cuts what the plan's transfers need of it as a source
+(the chosen segments' Gaussians, its neutral rig) into a small in-memory part; each target's
+``render_evaluation`` renders its original and every edit of it from its own data and those parts,
+``read_faces`` runs the face models over them; ``gather_readings`` onwards is the reduce step.
+"""
 
 from __future__ import annotations
 
@@ -11,12 +17,13 @@ import numpy as np
 import pandas as pd
 from PIL import Image as PILImage
 
-from faceparts_pipeline.avatar_inputs import unpack_avatars
 from faceparts_pipeline.evaluate.protocol import TRANSFER, plan_pairs, resolve_settings
-from faceparts_pipeline.evaluate.readings import FaceModels, read_faces
+from faceparts_pipeline.evaluate.readings import READING_COLUMNS, FaceModels, read_faces
 from faceparts_pipeline.evaluate.render_set import render_evaluation_set
 from faceparts_pipeline.evaluate.report import OVERALL, frame_scores, table1, table1_markdown
 from faceparts_pipeline.render.pictures import contact_sheet
+from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.swap.parts import neutral_rig
 
 log = logging.getLogger(__name__)
 REPORT_PATH = "data/08_reporting/evaluation/table1.md"
@@ -40,12 +47,33 @@ def plan_evaluation(params: dict[str, Any], *data: Any, avatar_ids: list[str]) -
     return plan
 
 
-def render_evaluation(
-    plan: list[dict[str, Any]], params: dict[str, Any], *data: Any, avatar_ids: list[str]
+def prepare_source(
+    plan: list[dict[str, Any]], rig: Rig | None, segment_gaussians: pd.DataFrame, *, avatar: str
+) -> dict[str, Any]:
+    """What the plan's transfers from ``avatar`` need of it: its neutral rig and the Gaussians of the chosen segments."""
+    chosen = sorted({s for p in plan if p["kind"] == TRANSFER and p["source"] == avatar for s in p["segments"]})
+    if not chosen:
+        return {"rig": None, "segment_gaussians": None}
+    members = segment_gaussians[segment_gaussians["segment_id"].isin(chosen)].reset_index(drop=True)
+    members.attrs = dict(segment_gaussians.attrs)
+    return {"rig": neutral_rig(rig), "segment_gaussians": members}
+
+
+def render_target(
+    plan: list[dict[str, Any]],
+    params: dict[str, Any],
+    point_cloud: pd.DataFrame,
+    rig: Rig | None,
+    *parts: dict[str, Any],
+    avatar: str,
+    sources: list[str],
 ) -> dict[str, Callable[[], PILImage.Image]]:
-    """Renders of originals (once each) and edited avatars at the protocol's timestamps and views."""
-    avatars = unpack_avatars(avatar_ids, data)
-    frames = render_evaluation_set(plan, avatars.__getitem__, resolve_settings(params))
+    """Renders of ``avatar``'s original and of every edit of it at the protocol's timestamps and views."""
+    mine = [p for p in plan if p["target"] == avatar]
+    if not mine:
+        return {}
+    data = {a: part for a, part in zip(sources, parts, strict=True)} | {avatar: {"point_cloud": point_cloud, "rig": rig}}
+    frames = render_evaluation_set(mine, data.__getitem__, resolve_settings(params), originals=[avatar])
     return {key: partial(_as_image, frame) for key, frame in frames.items()}  # saved lazily, one by one
 
 
@@ -54,7 +82,9 @@ def _as_image(frame: Callable[[], np.ndarray]) -> PILImage.Image:
 
 
 def read_evaluation_faces(renders: dict[str, Any], params: dict[str, Any]) -> tuple[pd.DataFrame, dict[str, str]]:
-    """Identity, expression, pose and Inception readings of every render, and the models' names."""
+    """Identity, expression, pose and Inception readings of one target's renders, and the models' names."""
+    if not renders:
+        return pd.DataFrame(columns=READING_COLUMNS), {}
     models = FaceModels.load(resolve_settings(params)["identity_model"])
     try:
         readings = read_faces(renders, models)
@@ -69,6 +99,16 @@ def read_evaluation_faces(renders: dict[str, Any], params: dict[str, Any]) -> tu
         int((~readings["landmarks_found"]).sum()),
     )
     return readings, models.names()
+
+
+def gather_readings(*data: Any) -> tuple[pd.DataFrame, dict[str, str]]:
+    """Every target's readings as one table (ordered by render key) and the models' names."""
+    half = len(data) // 2
+    tables, names = data[:half], [n for n in data[half:] if n]
+    if not names:
+        raise ValueError("evaluate: no avatar had anything to render")
+    readings = pd.concat([t for t in tables if len(t)], ignore_index=True).sort_values("key", ignore_index=True)
+    return readings[READING_COLUMNS], names[0]
 
 
 def score_evaluation(plan: list[dict[str, Any]], readings: pd.DataFrame, models: dict[str, str]) -> pd.DataFrame:
@@ -105,8 +145,9 @@ def report_evaluation(
     return table, markdown, metrics
 
 
-def draw_evaluation(plan: list[dict[str, Any]], renders: dict[str, Any], frames: pd.DataFrame) -> PILImage.Image:
+def draw_evaluation(plan: list[dict[str, Any]], frames: pd.DataFrame, *per_target: dict[str, Any]) -> PILImage.Image:
     """Original and edited renders of the first pair of every class at every view, with the pair's mean ID."""
+    renders = {k: v for target in per_target for k, v in target.items()}
     first: dict[str, dict[str, Any]] = {}
     for pair in plan:
         if pair["kind"] == TRANSFER:

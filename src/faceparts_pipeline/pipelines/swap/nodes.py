@@ -1,8 +1,11 @@
-"""Thin nodes over :mod:`faceparts_pipeline.swap`.
+"""Thin nodes over :mod:`faceparts_pipeline.swap`, one unit per source and one per target avatar.
 
 The transfers are chosen at run time (``--params "swap.source=...,swap.segments=[beard],..."``)
-among the configured avatars, whose point clouds, rigs and segment catalogs the nodes receive;
-the outputs are partitioned by transfer name.
+among the configured avatars. Each avatar's ``prepare_source`` node cuts what its transfers need
+of it (chosen segments, neutral rig, the source row of the pictures) into a small in-memory
+part; each avatar's ``transfer_onto`` node loads only that target and the parts, runs every
+transfer onto it and draws them. On a cluster every target is its own task, and no task holds
+every avatar. The outputs are partitioned by transfer name.
 """
 
 from __future__ import annotations
@@ -15,13 +18,13 @@ from kedro.io.core import generate_timestamp
 from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
-from faceparts_pipeline.avatar_inputs import unpack_avatars
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
 from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
-from faceparts_pipeline.segment.catalog import segments_table
+from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.swap.parts import chosen_gaussians, neutral_rig
 from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, transplant_rig
 
 log = logging.getLogger(__name__)
@@ -30,8 +33,8 @@ log = logging.getLogger(__name__)
 DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": False, "timestep": None}
 
 
-def plan_transfers(params: dict[str, Any]) -> list[dict[str, Any]]:
-    """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``."""
+def plan_transfers(params: dict[str, Any], *, avatar_ids: list[str]) -> list[dict[str, Any]]:
+    """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``; among ``avatar_ids``."""
     defaults = {k: v if params.get(k) is None else params[k] for k, v in DEFAULTS.items()}
     if params.get("source") and params.get("target") and params.get("segments"):
         plan = [{"source": params["source"], "segments": params["segments"], "target": params["target"]}]
@@ -49,6 +52,8 @@ def plan_transfers(params: dict[str, Any]) -> list[dict[str, Any]]:
         )
         if transfer["source"] == transfer["target"]:
             raise ValueError(f"swap transfer {i}: source and target are both '{transfer['source']}'")
+        for key in ("source", "target"):
+            _configured(avatar_ids, transfer[key])
         transfer["name"] = f"{transfer['source']}__{'+'.join(transfer['segments'])}__{transfer['target']}"
         out.append(transfer)
     if not out:
@@ -56,10 +61,9 @@ def plan_transfers(params: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def _avatar(avatars: dict[str, dict[str, Any]], avatar: str) -> dict[str, Any]:
-    if avatar not in avatars:
-        raise ValueError(f"swap: avatar '{avatar}' is not configured (parameters 'avatars'); known: {sorted(avatars)}")
-    return avatars[avatar]
+def _configured(avatar_ids: list[str], avatar: str) -> None:
+    if avatar not in avatar_ids:
+        raise ValueError(f"swap: avatar '{avatar}' is not configured (parameters 'avatars'); known: {sorted(avatar_ids)}")
 
 
 def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> list[str]:
@@ -78,38 +82,81 @@ def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> li
     return list(dict.fromkeys(ids))
 
 
-def run_transfers(
-    plan: list[dict[str, Any]], semantic: dict[str, Any], *data: Any, avatar_ids: list[str]
-) -> tuple[dict, dict, dict, dict, dict]:
-    """Every planned transfer: merged avatar (+ rig), a global PLY, per-triangle changes, a check.
+def prepare_source(
+    plan: list[dict[str, Any]],
+    point_cloud: pd.DataFrame,
+    rig: Rig | None,
+    segments: pd.DataFrame,
+    segment_gaussians: pd.DataFrame,
+    render_params: dict[str, Any],
+    *,
+    avatar: str,
+) -> dict[str, Any]:
+    """What the planned transfers *from* ``avatar`` need of it: per transfer its chosen segments'
+    Gaussians and names, the neutral rig, and the "source" row of the before/after sheets."""
+    mine = [t for t in plan if t["source"] == avatar]
+    if not mine:
+        return {"rig": None, "transfers": {}, "source_row": None}
+    transfers = {}
+    for transfer in mine:
+        chosen = _pick_segments(segments, transfer["segments"], avatar)
+        transfers[transfer["name"]] = {
+            "segments": chosen,
+            "names": sorted(set(segments.set_index("segment_id").loc[chosen, "name"])),
+            "gaussians": chosen_gaussians(segment_gaussians, chosen, avatar),
+        }
+    row = None
+    if rig is not None:
+        cams = list(cameras_from_params(rig, point_cloud, render_params).values())
+        row = render_grid(lambda t: avatar_splats(point_cloud, rig, t), [rig.neutral_timestep], cams, desc=f"{avatar} source")
+    return {"rig": neutral_rig(rig), "transfers": transfers, "source_row": row}
 
-    Model outputs are keyed ``<transfer>/<file>/<version>``, Kedro's own versioned layout, and the
-    check ``<transfer>/<version>``, so a rerun keeps the earlier results.
+
+def transfer_onto(
+    plan: list[dict[str, Any]],
+    semantic: dict[str, Any],
+    render_params: dict[str, Any],
+    point_cloud: pd.DataFrame,
+    rig: Rig | None,
+    regions: pd.DataFrame,
+    *parts: dict[str, Any],
+    avatar: str,
+    sources: list[str],
+) -> tuple[dict, dict, dict, dict, dict, dict, dict]:
+    """Every planned transfer onto ``avatar``: merged avatar (+ rig), a global PLY, per-triangle changes,
+    a check, a before/after sheet and an animation.
+
+    ``parts`` are :func:`prepare_source`'s, one per avatar of ``sources``. Model outputs are keyed
+    ``<transfer>/<file>/<version>``, Kedro's own versioned layout, the check and pictures
+    ``<transfer>/<version>``, so a rerun keeps the earlier results.
     """
     version = generate_timestamp()
-    merged_plys, merged_rigs, global_plys, changes, checks = {}, {}, {}, {}, {}
+    by_source = dict(zip(sources, parts, strict=True))
+    outputs: tuple[dict, ...] = tuple({} for _ in range(7))
+    merged_plys, merged_rigs, global_plys, changes, checks, sheets, animations = outputs
+    mine = [t for t in plan if t["target"] == avatar]
+    if not mine:
+        return outputs
     part_regions: dict[str, list[str]] = {}
     for region, part in semantic["regions"].items():
         part_regions.setdefault(part, []).append(region)
-    avatars = unpack_avatars(avatar_ids, data)
-    for transfer in plan:
+    regioned = rig_with_regions(rig, result_from_table(regions, f"{avatar}.regions")) if rig is not None else None
+    for transfer in mine:
         source, target, name = transfer["source"], transfer["target"], transfer["name"]
-        src, tgt = _avatar(avatars, source), _avatar(avatars, target)
-        source_rig, target_rig = src["rig"], tgt["rig"]
-        regioned = rig_with_regions(target_rig, result_from_table(tgt["regions"], f"{target}.regions"))
+        src = by_source[source]
+        source_rig, target_rig = src["rig"], rig
         check_topology(source_rig, target_rig, source, target)
-        target_table, segments, members = tgt["point_cloud"], src["segments"], src["segment_gaussians"]
-        chosen = _pick_segments(segments, transfer["segments"], source)
-        segment = segments_table(members, chosen, source)
-        result = merge_segment(target_table, segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
-        rig = (
+        piece = src["transfers"][name]
+        chosen, segment = piece["segments"], piece["gaussians"]
+        result = merge_segment(point_cloud, segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
+        edited_rig = (
             transplant_rig(source_rig, target_rig, segment[gt.BINDING].to_numpy()) if transfer["hair_transplant"] else target_rig
         )
         result.merged.attrs[gt.ATTR_AVATAR] = name
-        timestep = rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
-        world = globalize(result.merged, rig, timestep).drop(columns=gt.BINDING)
+        timestep = edited_rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
+        world = globalize(result.merged, edited_rig, timestep).drop(columns=gt.BINDING)
         world.attrs.update({gt.ATTR_FRAME: "global"})
-        names = set(segments.set_index("segment_id").loc[chosen, "name"])
+        names = set(piece["names"])
         expected = sorted({r for n in names for r in part_regions.get(n, []) if r in regioned.regions})
         check = {
             "source": source,
@@ -139,55 +186,35 @@ def run_transfers(
             landing,
         )
         merged_plys[f"{name}/point_cloud.ply/{version}"] = result.merged
-        merged_rigs[f"{name}/rig.npz/{version}"] = rig
+        merged_rigs[f"{name}/rig.npz/{version}"] = edited_rig
         global_plys[f"{name}/global.ply/{version}"] = world
         changes[f"{name}/changes.parquet/{version}"] = result.changes
         checks[f"{name}/{version}"] = check
-    return merged_plys, merged_rigs, global_plys, changes, checks
+        sheet, animation = draw_transfer(transfer, result.merged, edited_rig, point_cloud, rig, src["source_row"], render_params)
+        sheets[f"{name}/{version}"], animations[f"{name}/{version}"] = sheet, animation
+    return outputs
 
 
-def latest_key(partitions: dict[str, Any], name: str) -> str:
-    """The newest ``<name>/<file>/<version>`` partition key (versions are timestamps: they sort)."""
-    keys = sorted(k for k in partitions if k.split("/")[0] == name)
-    if not keys:
-        raise ValueError(f"swap: no saved result for transfer '{name}'")
-    return keys[-1]
-
-
-def latest_version(partitions: dict[str, Any], name: str) -> Any:
-    """The newest ``<name>/<file>/<version>`` partition, loaded."""
-    value = partitions[latest_key(partitions, name)]
-    return value() if callable(value) else value
-
-
-def draw_transfers(
-    plan: list[dict[str, Any]], merged_plys: dict, merged_rigs: dict, params: dict[str, Any], *data: Any, avatar_ids: list[str]
-) -> tuple[dict[str, PILImage.Image], dict[str, list[PILImage.Image]]]:
-    """Before/after contact sheets and an animation of each edited avatar, keyed ``<transfer>/<version>`` like the check."""
-    avatars = unpack_avatars(avatar_ids, data)
-    sheets, animations = {}, {}
-    for transfer in plan:
-        name, source, target = transfer["name"], transfer["source"], transfer["target"]
-        edited, edited_rig = latest_version(merged_plys, name), latest_version(merged_rigs, name)
-        key = f"{name}/{latest_key(merged_plys, name).split('/')[-1]}"  # the version of the edit drawn
-        target_table, target_rig = avatars[target]["point_cloud"], avatars[target]["rig"]
-        source_table, source_rig = avatars[source]["point_cloud"], avatars[source]["rig"]
-        cameras = cameras_from_params(target_rig, target_table, params)
-        source_cams = list(cameras_from_params(source_rig, source_table, params).values())
-        timesteps = spread_timesteps(target_rig.num_timesteps, int(params["sheet_timesteps"]))[:3]
-        cams = list(cameras.values())
-        rows = render_grid(
-            lambda t: avatar_splats(source_table, source_rig, t),
-            [source_rig.neutral_timestep],
-            source_cams,
-            desc=f"{name} source",
-        )
-        labels = [f"source {source}"]
-        for t in timesteps:
-            rows += render_grid(lambda t: avatar_splats(target_table, target_rig, t), [t], cams, desc=f"{name} before")
-            rows += render_grid(lambda t: avatar_splats(edited, edited_rig, t), [t], cams, desc=f"{name} after")
-            labels += [f"before t={t}", f"after t={t}"]
-        sheets[key] = contact_sheet(rows, labels, list(cameras), f"{'+'.join(transfer['segments'])}: {source} -> {target}")
-        camera = animation_camera(target_rig, target_table, params)
-        animations[key] = animation_frames(edited, edited_rig, camera, caption=name)
-    return sheets, animations
+def draw_transfer(  # noqa: PLR0913
+    transfer: dict[str, Any],
+    edited: pd.DataFrame,
+    edited_rig: Rig,
+    target_table: pd.DataFrame,
+    target_rig: Rig,
+    source_row: list[list[Any]],
+    params: dict[str, Any],
+) -> tuple[PILImage.Image, list[PILImage.Image]]:
+    """Before/after contact sheet (the source on top) and an animation of one edited avatar."""
+    name, source, target = transfer["name"], transfer["source"], transfer["target"]
+    cameras = cameras_from_params(target_rig, target_table, params)
+    timesteps = spread_timesteps(target_rig.num_timesteps, int(params["sheet_timesteps"]))[:3]
+    cams = list(cameras.values())
+    rows = list(source_row)
+    labels = [f"source {source}"]
+    for t in timesteps:
+        rows += render_grid(lambda t: avatar_splats(target_table, target_rig, t), [t], cams, desc=f"{name} before")
+        rows += render_grid(lambda t: avatar_splats(edited, edited_rig, t), [t], cams, desc=f"{name} after")
+        labels += [f"before t={t}", f"after t={t}"]
+    sheet = contact_sheet(rows, labels, list(cameras), f"{'+'.join(transfer['segments'])}: {source} -> {target}")
+    camera = animation_camera(target_rig, target_table, params)
+    return sheet, animation_frames(edited, edited_rig, camera, caption=name)

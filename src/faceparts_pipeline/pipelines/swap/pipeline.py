@@ -1,4 +1,4 @@
-"""The swap pipeline: plan, transfer, draw."""
+"""The swap pipeline: plan, then one part per source avatar, then every transfer onto each target."""
 
 from __future__ import annotations
 
@@ -6,29 +6,48 @@ from functools import partial, update_wrapper
 
 from kedro.pipeline import Pipeline, node
 
-from faceparts_pipeline.avatar_inputs import avatar_inputs
 from faceparts_pipeline.pipelines.swap import nodes
+
+SOURCE_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
+OUTPUTS = ("swap_point_clouds", "swap_rigs", "swap_global_plys", "swap_changes", "swap_checks", "swap_sheets", "swap_animations")
+
+
+def _bind(func, **kwargs):
+    return update_wrapper(partial(func, **kwargs), func)
 
 
 def create_pipeline(avatar_ids: list[str]) -> Pipeline:
-    """Transfers named in ``params:swap`` (or on the command line) among ``avatar_ids``, in one run."""
-    avatars = avatar_inputs(avatar_ids)
-    run = update_wrapper(partial(nodes.run_transfers, avatar_ids=avatar_ids), nodes.run_transfers)
-    draw = update_wrapper(partial(nodes.draw_transfers, avatar_ids=avatar_ids), nodes.draw_transfers)
-    return Pipeline(
-        [
-            node(nodes.plan_transfers, "params:swap", "swap_plan", name="plan_transfers"),
+    """Transfers named in ``params:swap`` (or on the command line) among ``avatar_ids``, in one run.
+
+    ``<avatar>.swap_part`` (in memory: passed from task to task on a cluster) carries what the
+    transfers from an avatar need of it; ``<avatar>.transfer_onto`` loads that avatar and the parts.
+    """
+    steps = [node(_bind(nodes.plan_transfers, avatar_ids=avatar_ids), "params:swap", "swap_plan", name="plan_transfers")]
+    for avatar in avatar_ids:
+        steps.append(
             node(
-                run,
-                ["swap_plan", "params:segment.semantic", *avatars],
-                ["swap_point_clouds", "swap_rigs", "swap_global_plys", "swap_changes", "swap_checks"],
-                name="run_transfers",
-            ),
+                _bind(nodes.prepare_source, avatar=avatar),
+                ["swap_plan", *[f"{avatar}.{d}" for d in SOURCE_INPUTS], "params:render"],
+                f"{avatar}.swap_part",
+                name="prepare_source",
+                namespace=avatar,
+            )
+        )
+    for avatar in avatar_ids:
+        sources = [a for a in avatar_ids if a != avatar]
+        steps.append(
             node(
-                draw,
-                ["swap_plan", "swap_point_clouds", "swap_rigs", "params:render", *avatars],
-                ["swap_sheets", "swap_animations"],
-                name="draw_transfers",
-            ),
-        ]
-    )
+                _bind(nodes.transfer_onto, avatar=avatar, sources=sources),
+                [
+                    "swap_plan",
+                    "params:segment.semantic",
+                    "params:render",
+                    *[f"{avatar}.{d}" for d in ("point_cloud", "rig", "regions")],
+                    *[f"{a}.swap_part" for a in sources],
+                ],
+                [f"{avatar}.{o}" for o in OUTPUTS],
+                name="transfer_onto",
+                namespace=avatar,
+            )
+        )
+    return Pipeline(steps)
