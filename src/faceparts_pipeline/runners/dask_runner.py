@@ -42,7 +42,7 @@ import kedro.framework.project as kedro_project
 import mlflow
 import numba
 import torch
-from distributed import Client, LocalCluster, as_completed
+from distributed import Client, LocalCluster, as_completed, get_task_stream
 from distributed.diagnostics.plugin import WorkerPlugin
 from kedro.framework.hooks.manager import _create_hook_manager
 from kedro.io import DataCatalog, MemoryDataset
@@ -208,6 +208,7 @@ class DaskRunner(AbstractRunner):
         else:
             self._shape = cluster_shape(available_cores(), n_workers, threads_per_worker)
         self._task_threads = int(task_threads) if task_threads is not None else None
+        self.task_stream: list[dict[str, Any]] = []  # the last run's tasks as Dask recorded them (key, worker, ...)
 
     def _get_executor(self, max_workers: int) -> None:
         return None  # Dask schedules; AbstractRunner's executor loop is not used
@@ -243,32 +244,49 @@ class DaskRunner(AbstractRunner):
         run_id: str | None = None,
     ) -> None:
         """Submit every node with its dependencies, then follow them ``as_completed``."""
-        nodes = pipeline.nodes
-        load_counts = Counter(chain.from_iterable(n.inputs for n in nodes))
         memory = {name for name in pipeline.datasets() if _is_memory(catalog, name)}
         plugins = cloudpickle.dumps(list(hook_manager.list_name_plugin()) if hook_manager else [])
         tracking_uri = _tracking_uri()
+        with self._client() as client:
+            stream = get_task_stream(client)
+            try:
+                with stream:
+                    self._submit_and_follow(client, pipeline, catalog, plugins, tracking_uri, memory, run_id)
+            finally:
+                self.task_stream = list(stream.data or [])
+
+    def _submit_and_follow(  # noqa: PLR0913
+        self,
+        client: Client,
+        pipeline: Pipeline,
+        catalog: DataCatalog,
+        plugins: bytes,
+        tracking_uri: str | None,
+        memory: set[str],
+        run_id: str | None,
+    ) -> None:
+        nodes = pipeline.nodes
+        load_counts = Counter(chain.from_iterable(n.inputs for n in nodes))
         dependencies = pipeline.node_dependencies
         consumers = {n: {c for c in nodes if n in dependencies[c]} for n in nodes}
-        with self._client() as client:
-            futures, node_of = {}, {}
-            for node in nodes:  # topologically sorted: every dependency is submitted first
-                own = {name: catalog.get(name) for name in (*node.inputs, *node.outputs) if name not in memory}
-                sub_catalog = DataCatalog(datasets=own)
-                for name in node.outputs:
-                    if name in memory:
-                        sub_catalog[name] = MemoryDataset(copy_mode="assign")
-                future = client.submit(
-                    _run_node_distributed,
-                    node, sub_catalog, plugins, tracking_uri, kedro_project.PACKAGE_NAME, self._is_async, run_id,
-                    [o for o in node.outputs if o in memory],
-                    *(futures[d] for d in dependencies[node]),
-                    key=f"{node.name}-{run_id or id(pipeline)}",
-                    pure=False,
-                )  # fmt: skip
-                futures[node], node_of[future.key] = future, node
-            self._logger.info("DaskRunner: %d nodes submitted to %s", len(nodes), client.dashboard_link or client)
-            self._follow(client, pipeline, catalog, futures, node_of, consumers, load_counts, memory)
+        futures, node_of = {}, {}
+        for node in nodes:  # topologically sorted: every dependency is submitted first
+            own = {name: catalog.get(name) for name in (*node.inputs, *node.outputs) if name not in memory}
+            sub_catalog = DataCatalog(datasets=own)
+            for name in node.outputs:
+                if name in memory:
+                    sub_catalog[name] = MemoryDataset(copy_mode="assign")
+            future = client.submit(
+                _run_node_distributed,
+                node, sub_catalog, plugins, tracking_uri, kedro_project.PACKAGE_NAME, self._is_async, run_id,
+                [o for o in node.outputs if o in memory],
+                *(futures[d] for d in dependencies[node]),
+                key=f"{node.name}@{run_id or id(pipeline)}",  # the node first: what the dashboard groups by
+                pure=False,
+            )  # fmt: skip
+            futures[node], node_of[future.key] = future, node
+        self._logger.info("DaskRunner: %d nodes submitted to %s", len(nodes), client.dashboard_link or client)
+        self._follow(client, pipeline, catalog, futures, node_of, consumers, load_counts, memory)
 
     def _follow(  # noqa: PLR0913
         self,
