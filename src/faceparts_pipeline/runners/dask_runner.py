@@ -304,7 +304,9 @@ class DaskRunner(AbstractRunner):
         for future in as_completed(list(futures.values())):
             node = node_of[future.key]
             if future.status != "finished":
-                cause = future.exception()
+                node = _first_failure(node, futures, pipeline.node_dependencies)
+                failed = futures[node]
+                cause = failed.exception() if failed.status == "erred" else RuntimeError(f"task {failed.status}")
                 self._stop(client, futures, done)
                 self._suggest_resume_scenario(pipeline, done, catalog)
                 raise NodeFailedError(node.name, _avatar_of(node), cause) from cause
@@ -331,6 +333,15 @@ class DaskRunner(AbstractRunner):
             if not sum(client.run(_executing, keys=keys).values()):
                 break
             time.sleep(0.2)
+
+
+def _first_failure(node: Node, futures: dict, dependencies: dict) -> Node:
+    """The node whose own error failed ``node``: Dask errs every dependent of a failed task with its error."""
+    while True:
+        erred = [d for d in dependencies[node] if futures[d].status == "erred"]
+        if not erred:
+            return node
+        node = erred[0]
 
 
 def _tracking_uri() -> str | None:
