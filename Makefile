@@ -34,6 +34,7 @@ lint: $(STAMP)
 benchmark: $(STAMP)
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/hashgrid.py
+	$(PY) benchmarks/scale.py
 
 viz: $(STAMP)
 	$(VENV)/bin/kedro viz run

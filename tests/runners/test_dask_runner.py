@@ -159,14 +159,14 @@ def test_swap_and_evaluate_run_per_target_tasks_and_give_the_sequential_table1(t
     runner = DaskRunner(n_workers=2, threads_per_worker=1)
     tiny_project.run("swap", runner=runner, swap=SWAP, data_root=str(shared))
     swap_keys = {t["key"].split("@")[0] for t in runner.task_stream}
-    assert {f"{a}.transfer_onto" for a in AVATARS} <= swap_keys  # one task per target
+    assert {f"swap.{a}.transfer_onto" for a in AVATARS} <= swap_keys  # one task per target
     dask_checks, sequential_checks = _checks(shared), _checks(tiny_project.root / "data")
     assert set(dask_checks) == {"tiny_00__beard__tiny_01", "tiny_00__beard__tiny_02"}
     assert dask_checks == {name: sequential_checks[name] for name in dask_checks}  # written by the workers, under the root
     runner = DaskRunner(n_workers=2, threads_per_worker=1)
     tiny_project.run("evaluate", runner=runner, evaluate=EVALUATE)
     keys = {t["key"].split("@")[0] for t in runner.task_stream}
-    assert {f"{a}.{n}" for a in AVATARS for n in ("render_evaluation", "read_faces")} <= keys  # one unit per target
+    assert {f"evaluate.{a}.{n}" for a in AVATARS for n in ("render_evaluation", "read_faces")} <= keys  # one unit per target
     assert "gather_readings" in keys and "report_table1" in keys
     pd.testing.assert_frame_equal(tiny_project.table1(), sequential)
 
@@ -182,7 +182,7 @@ def test_a_failing_node_stops_the_run_naming_node_avatar_and_cause(tiny_project)
     beardless = {"source": "tiny_01", "segments": ["beard"], "target": "tiny_00"}  # tiny_01 has no beard
     with pytest.raises(NodeFailedError) as info:
         tiny_project.run("swap", runner=DaskRunner(n_workers=2), swap=beardless)
-    assert info.value.node == "tiny_01.prepare_source" and info.value.avatar == "tiny_01"
+    assert info.value.node == "swap.tiny_01.prepare_source" and info.value.avatar == "tiny_01"
     assert "avatar 'tiny_01'" in str(info.value) and "no segment named or numbered 'beard'" in str(info.value)
     assert "no segment named" in str(info.value.__cause__)  # the original error, with its traceback
     assert _snapshot(out) == before  # nothing of the finished avatars touched

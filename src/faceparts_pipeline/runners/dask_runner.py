@@ -116,8 +116,9 @@ def apply_thread_limits(threads: int) -> None:
 
 
 def _avatar_of(node: Node) -> str | None:
-    """The avatar a node works for: the first part of its namespace (``demo_00.train_disentangler``)."""
-    return node.namespace.split(".")[0] if node.namespace else None
+    """The avatar a node works for: the last part of its namespace (``demo_00.train_disentangler``,
+    ``swap.demo_00.transfer_onto``)."""
+    return node.namespace.rsplit(".", 1)[-1] if node.namespace else None
 
 
 def _is_memory(catalog: Any, name: str) -> bool:
@@ -306,7 +307,7 @@ class DaskRunner(AbstractRunner):
             if future.status != "finished":
                 node = _first_failure(node, futures, pipeline.node_dependencies)
                 failed = futures[node]
-                cause = failed.exception() if failed.status == "erred" else RuntimeError(f"task {failed.status}")
+                cause = failed.exception() if failed.status == "error" else RuntimeError(f"task {failed.status}")
                 self._stop(client, futures, done)
                 self._suggest_resume_scenario(pipeline, done, catalog)
                 raise NodeFailedError(node.name, _avatar_of(node), cause) from cause
@@ -338,7 +339,7 @@ class DaskRunner(AbstractRunner):
 def _first_failure(node: Node, futures: dict, dependencies: dict) -> Node:
     """The node whose own error failed ``node``: Dask errs every dependent of a failed task with its error."""
     while True:
-        erred = [d for d in dependencies[node] if futures[d].status == "erred"]
+        erred = [d for d in dependencies[node] if futures[d].status == "error"]
         if not erred:
             return node
         node = erred[0]

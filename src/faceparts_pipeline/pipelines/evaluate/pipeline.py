@@ -35,7 +35,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                 ["evaluation_plan", f"{avatar}.rig", f"{avatar}.segment_gaussians"],
                 f"{avatar}.evaluation_part",
                 name="prepare_evaluation_source",
-                namespace=avatar,
+                namespace=f"evaluate.{avatar}",
             )
         )
     for avatar in avatar_ids:
@@ -52,14 +52,14 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                 ],
                 f"{avatar}.evaluation_renders",
                 name="render_evaluation",
-                namespace=avatar,
+                namespace=f"evaluate.{avatar}",
             ),
             node(
                 nodes.read_evaluation_faces,
                 [f"{avatar}.evaluation_renders", "params:evaluate"],
                 [f"{avatar}.evaluation_readings", f"{avatar}.evaluation_models"],
                 name="read_faces",
-                namespace=avatar,
+                namespace=f"evaluate.{avatar}",
             ),
         ]
     steps += [

@@ -33,8 +33,12 @@ log = logging.getLogger(__name__)
 DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": False, "timestep": None}
 
 
-def plan_transfers(params: dict[str, Any], *, avatar_ids: list[str]) -> list[dict[str, Any]]:
-    """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``; among ``avatar_ids``."""
+def plan_transfers(params: dict[str, Any], *, avatar_ids: list[str] | None = None) -> list[dict[str, Any]]:
+    """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``.
+
+    With ``avatar_ids`` (the pipeline's), a source or target outside them is an error here: no
+    per-target unit would run it.
+    """
     defaults = {k: v if params.get(k) is None else params[k] for k, v in DEFAULTS.items()}
     if params.get("source") and params.get("target") and params.get("segments"):
         plan = [{"source": params["source"], "segments": params["segments"], "target": params["target"]}]
@@ -52,7 +56,7 @@ def plan_transfers(params: dict[str, Any], *, avatar_ids: list[str]) -> list[dic
         )
         if transfer["source"] == transfer["target"]:
             raise ValueError(f"swap transfer {i}: source and target are both '{transfer['source']}'")
-        for key in ("source", "target"):
+        for key in ("source", "target") if avatar_ids is not None else ():
             _configured(avatar_ids, transfer[key])
         transfer["name"] = f"{transfer['source']}__{'+'.join(transfer['segments'])}__{transfer['target']}"
         out.append(transfer)

@@ -30,7 +30,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                 ["swap_plan", *[f"{avatar}.{d}" for d in SOURCE_INPUTS], "params:render"],
                 f"{avatar}.swap_part",
                 name="prepare_source",
-                namespace=avatar,
+                namespace=f"swap.{avatar}",
             )
         )
     for avatar in avatar_ids:
@@ -47,7 +47,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                 ],
                 [f"{avatar}.{o}" for o in OUTPUTS],
                 name="transfer_onto",
-                namespace=avatar,
+                namespace=f"swap.{avatar}",
             )
         )
     return Pipeline(steps)
