@@ -45,6 +45,7 @@ benchmark: $(STAMP)
 	$(PY) benchmarks/hashgrid.py
 	$(PY) benchmarks/pipeline.py
 	$(PY) benchmarks/viewer.py
+	$(PY) benchmarks/scale.py
 
 viz: $(STAMP)
 	$(VENV)/bin/kedro viz run

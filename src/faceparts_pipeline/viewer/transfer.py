@@ -22,7 +22,7 @@ from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
 from faceparts_pipeline.cli import swap_command_line
-from faceparts_pipeline.pipelines.swap.nodes import edit_avatar, plan_transfers
+from faceparts_pipeline.pipelines.swap.nodes import edit_avatar, plan_transfers, source_piece
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.swap.transfer import STRATEGIES
 from faceparts_pipeline.viewer.catalog import AvatarData
@@ -95,9 +95,9 @@ def preview(choice: TransferChoice, source: AvatarData, target: AvatarData) -> P
     if not choice.segments:
         raise ValueError("choose at least one segment of the source to transfer")
     (transfer,) = plan_transfers(choice.swap_params())
-    src = {"rig": source.rig, "segments": source.segments, "segment_gaussians": source.segment_gaussians}
-    tgt = {"rig": target.rig, "point_cloud": target.table}
-    result, rig, segment, chosen = edit_avatar(transfer, src, tgt)
+    piece = source_piece(transfer, source.segments, source.segment_gaussians, transfer["source"])
+    result, rig = edit_avatar(transfer, piece, source.rig, target.table, target.rig)
+    chosen = piece["segments"]
     summary = {
         "transferred": len(result.transferred),
         "removed": int(result.changes["removed"].sum()),
