@@ -14,6 +14,7 @@ from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.ply_io import write_gaussian_ply
 from faceparts_pipeline.rig import rig_to_bytes
+from faceparts_pipeline.settings import CONFIG_LOADER_ARGS
 from tests.conftest import random_table
 from tests.lam.conftest import HEADS, TinyLam, clip_json, mac_members, realdata_path, write_zip
 
@@ -102,7 +103,8 @@ def test_real_lam_through_the_datasets(tmp_path: Path) -> None:
 
 
 def test_catalog_entries_pass_the_lam_globals() -> None:
-    loader = OmegaConfigLoader(str(PROJECT / "conf"), base_env="base", default_run_env="base")
+    args = {**CONFIG_LOADER_ARGS, "default_run_env": "base"}  # the project's resolvers (globals use oc.env)
+    loader = OmegaConfigLoader(str(PROJECT / "conf"), **args)
     catalog = loader["catalog"]
     for name in ("{avatar}.point_cloud", "{avatar}.rig"):
         assert catalog[name]["lam_clip"] is None and catalog[name]["lam_timesteps"] == 20
