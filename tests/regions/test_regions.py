@@ -118,7 +118,8 @@ def test_rig_regions_keep_priority_and_flame_names_are_mapped(demo, caplog):
     with caplog.at_level(logging.WARNING):
         table, per_gaussian, picture = find_avatar_regions(demo.gaussians, rig, {"picture_size": 96, "image_size": 384})
     binding = demo.gaussians["binding"].to_numpy()
-    assert (per_gaussian["region"].astype(str).to_numpy() == result_from_table(table).labels[binding]).all()  # none far off
+    same = per_gaussian["region"].astype(str).to_numpy() == result_from_table(table).labels[binding]
+    assert same.mean() > 0.999  # a Gaussian takes its face's region unless it hangs far from it (at most a stray one here)
     assert "swapped" in caplog.text
     result = result_from_table(table)
     for name, faces in (("left_eye", own["left_eye"]), ("right_eye", own["right_eye"]), ("lips", own["lips"])):

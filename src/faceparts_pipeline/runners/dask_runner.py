@@ -35,6 +35,7 @@ from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from itertools import chain
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import cloudpickle
@@ -346,5 +347,13 @@ def _first_failure(node: Node, futures: dict, dependencies: dict) -> Node:
 
 
 def _tracking_uri() -> str | None:
-    """The MLflow tracking URI this process uses (kedro-mlflow resolved it), for the workers to log to."""
-    return mlflow.get_tracking_uri()
+    """The MLflow tracking URI this process uses (kedro-mlflow resolved it), for the workers to log to.
+
+    A relative sqlite path (``sqlite:///mlflow.db``) is made absolute here: a worker's working directory
+    is the one its process started in, not necessarily this process's now.
+    """
+    uri = mlflow.get_tracking_uri()
+    prefix = "sqlite:///"
+    if uri and uri.startswith(prefix) and not uri.startswith(prefix + "/"):
+        uri = prefix + str(Path(uri[len(prefix) :]).resolve())
+    return uri

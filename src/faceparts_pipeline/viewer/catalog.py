@@ -86,8 +86,11 @@ class ProjectCatalog:
 
     def swap_outputs(self) -> list[str]:
         """Every saved transfer, as its catalog namespace ``swap_<transfer>`` (sorted)."""
-        try:
-            partitions = self.catalog.load("swap_point_clouds")
+        avatars = self.configured_avatars()
+        if not avatars:
+            return []
+        try:  # every target's "<target>.swap_point_clouds" partitions one shared folder: any of them lists all
+            partitions = self.catalog.load(f"{avatars[0]}.swap_point_clouds")
         except DatasetError:  # no partition yet: the swap pipeline has not run
             return []
         return sorted({f"{SWAP_PREFIX}{key.split('/')[0]}" for key in partitions})
