@@ -125,7 +125,18 @@ def _end_mlflow_runs() -> None:
 
 
 def run_kedro(words: list[str], project: Path) -> None:
-    """``kedro ...`` through Kedro's own CLI, as the ``kedro`` script builds it for this project."""
+    """``kedro ...`` through Kedro's own CLI, as the ``kedro`` script builds it for this project.
+
+    A run on another runner (the DaskRunner) goes through the installed ``kedro`` script in a process of
+    its own: MLflow keeps one store per URI string per process, opened in the first project a test ran in,
+    and the Dask workers would look for the run in this project's store.
+    """
+    if any(w.startswith("--runner") for w in words):
+        env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
+        command = [str(VENV / "bin" / "kedro"), *words[1:]]
+        done = subprocess.run(command, cwd=project, capture_output=True, text=True, env=env, check=False)
+        assert done.returncode == 0, f"{shlex.join(words)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+        return
     _end_mlflow_runs()
     KedroCLI(project_path=project).main(args=words[1:], prog_name="kedro", standalone_mode=False)
 

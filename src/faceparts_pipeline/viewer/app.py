@@ -350,5 +350,6 @@ class ViewerApp:
             )
 
         self.status(f"Saving `{choice.name}`: running `{choice.kedro_command()}` ...")
-        self.saving = threading.Thread(target=work, name="viewer-save", daemon=True)
-        self.saving.start()
+        saving = threading.Thread(target=work, name="viewer-save", daemon=True)
+        saving.start()
+        self.saving = saving  # only once started: whoever sees it may join it
