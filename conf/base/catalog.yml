@@ -233,7 +233,9 @@ evaluation_plan:
 "{avatar}.evaluation_renders":  # one folder per target: original/<avatar>/t<t>_<view>.png, edited/<pair>/t<t>_<view>.png
   type: faceparts_pipeline.datasets.partitions.MaybeEmptyPartitionedDataset
   path: ${_root}/07_model_output/evaluation/renders/{avatar}
-  dataset: faceparts_pipeline.datasets.ImageDataset
+  dataset:
+    type: faceparts_pipeline.datasets.ImageDataset
+    save_args: {compress_level: 1}  # read back at once by read_faces: 3x faster to write than level 6
   filename_suffix: .png
   overwrite: true  # the set of this run only: stale pairs must not be read back
 

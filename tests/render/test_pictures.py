@@ -63,3 +63,17 @@ def test_animation_follows_the_rig_and_round_trips_as_gif(tiny_avatar, tmp_path)
     png = ImageDataset(filepath=(tmp_path / "s.png").as_posix())
     png.save(frames[0])
     assert png.load().size == frames[0].size
+
+
+def test_png_save_args_reach_pil(tmp_path):
+    """``save_args`` are PIL's: compress_level 0 stores the pixels uncompressed, 9 squeezes them; both read back equal."""
+    pixels = np.zeros((64, 64, 3), dtype=np.uint8)
+    pixels[16:48, 16:48] = (200, 120, 40)
+    image = Image.fromarray(pixels)
+    sizes = {}
+    for level in (0, 9):
+        path = tmp_path / f"level{level}.png"
+        ImageDataset(filepath=path.as_posix(), save_args={"compress_level": level}).save(image)
+        sizes[level] = path.stat().st_size
+        assert np.array_equal(np.asarray(ImageDataset(filepath=path.as_posix()).load().convert("RGB")), pixels)
+    assert sizes[0] > 10 * sizes[9]
