@@ -12,4 +12,6 @@ regions:
     brow_grow: 0.12         # brows grow 0.12 (default 0.06): LAM's landmark brows sit a few mm above the real ones ...
     brow_zone_grow: 0.12    # ... so their dark hair is looked for that far round the landmark brow (default 0.06) ...
     brow_close: 0.0         # ... and only the dark faces themselves are the brow (default 0.03: LAM's skin there is sparse)
+    mustache_below_nose_share: 0.22  # the mustache zone starts 0.22 of the way down from the nose's base to the mouth
+                            # corners: a share of the face's own upper lip, so narrow-set eyes do not move it into the nose
   picture_size: 320         # pixels per view of data/08_reporting/<avatar>/regions.png

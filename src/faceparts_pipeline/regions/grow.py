@@ -11,7 +11,8 @@ the ears (the face oval's outermost points) carries the rules round to the back 
   on a mesh whose eyeballs are separate pieces, the whole piece the iris landmarks hit), brows
   (lower + upper brow line), lips (outer lip contour; hidden elements inside it, the mouth's
   inside, go with the lips), nose (hull of MediaPipe's nose set);
-- bands between landmark heights: mustache zone (nose base to the mouth line, as wide as the mouth),
+- bands between landmark heights: mustache zone (from a share of the way down the upper lip, nose base to
+  mouth corners, to the upper lip's outline, as wide as the mouth),
   beard zone (below a line from the mouth corners up to the sideburns, in front of the ears, above
   the neck), cheeks, forehead;
 - round the head: scalp (above a hairline through the top of the face oval in front, brow height at
@@ -53,7 +54,9 @@ class GrowRules:
     beard_cap_above_nose_tip: float = 0.1  # ... up to this far above the nose tip
     beard_behind_ear: float = 0.0  # the beard zone ends this far behind the ears' centre
     mustache_beside_corner: float = 0.05  # the mustache zone is as wide as the mouth plus this, ...
-    mustache_below_nose: float = 0.065  # ... from this far below the nose's base ...
+    # ... from this share of the way down from the nose's base to the mouth corners (a share of the face's own upper
+    # lip, not of the eye distance: eye spacing says nothing about where a nose ends) ...
+    mustache_below_nose_share: float = 0.22
     mustache_height: float = 0.2  # ... down to the upper lip, or this far below the nose where the lip is higher
     brow_grow: float = 0.06  # the brow outline grows by this much all round
     brow_thickness: float = 0.17  # a brow reaches at most this far below its upper edge
@@ -363,7 +366,8 @@ def grow_regions(
     put("beard_zone", (h < beard_line) & (h >= neck_top) & ahead_of_ears)
     mouth_wide = np.abs(u) < m.corner_u + rules.mustache_beside_corner
     outer = m.lips_outer
-    below_nose = h < m.nose_base - rules.mustache_below_nose
+    nose_end = m.nose_base - rules.mustache_below_nose_share * (m.nose_base - m.corner_h)
+    below_nose = h < nose_end
     lip_top = float(np.nanmax(lh[outer]))  # the zone reaches down to the upper lip (lips are put over it later)
     above_lip = h > max(m.corner_h, min(lip_top, m.nose_base - rules.mustache_height))
     put("mustache_zone", seen & front_half & mouth_wide & below_nose & above_lip)
@@ -380,7 +384,7 @@ def grow_regions(
         red = lips & (green_over_red < (1 - rules.lips_redder) * skin_red) & (lum > rules.lips_min_light * skin_tone)
         lips = _by_colour(lips, lips, red, uh, rules.lips_close, rules.lips_min_red)
     put("lips", lips | (in_lips & ~seen & mouth))  # unseen elements just behind the lips: the mouth (teeth, tongue)
-    nose = _inside(_hull(luh[landmark_indices("nose")]), uh, rules.nose_grow) & (h > m.nose_base - rules.mustache_below_nose)
+    nose = _inside(_hull(luh[landmark_indices("nose")]), uh, rules.nose_grow) & (h > nose_end)
     put("nose", seen & front_half & nose)  # grown sideways and up; below the base the mustache zone begins
     for name in ("left_brow", "right_brow"):
         landmark_brow = _outline(luh, _chains(name), rules.brow_thickness)
