@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.demo.avatars import synthesize_avatar
@@ -25,13 +26,15 @@ from faceparts_pipeline.regions import (
     find_regions,
     gaussian_regions,
     region_iou,
+    region_settings,
     regions_table,
     result_from_table,
     rig_with_regions,
 )
 from faceparts_pipeline.regions.landmarks import landmark_indices, landmark_sets
 
-REALDATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "realdata"
+PROJECT = Path(__file__).resolve().parents[2]
+REALDATA = PROJECT / ".." / "shared" / "realdata"
 SCORED = ["left_brow", "right_brow", "left_eye", "right_eye", "lips", "mustache_zone", "beard_zone"]
 
 
@@ -75,6 +78,27 @@ def test_landmark_regions_match_the_demo_heads_own_regions(demo, landmark_result
     x = demo.rig.vertices_at(0)[demo.rig.faces].mean(axis=1)[:, 0]
     assert x[result.labels == "left_eye"].mean() > 0 > x[result.labels == "right_eye"].mean()
     assert x[result.labels == "left_ear"].mean() > 0 > x[result.labels == "right_ear"].mean()
+
+
+def _conf(name: str) -> dict:
+    return yaml.safe_load((PROJECT / "conf" / "base" / f"parameters_{name}.yml").read_text())
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_make_demos_heads_reach_the_bar_with_the_confs_rules(index, landmarker):
+    """Issue #12's bar on `make demo`'s own six heads (their size and seed, the conf's rules): every scored landmark
+    region >= 0.7 against the head's own. demo_02 (eyes set narrow) had its mustache zone's top row in the nose
+    while the zone started a fixed eye distance below the nose's base (0.66)."""
+    synth = _conf("synthesize")["synthesize"]
+    demo = synthesize_avatar(
+        f"{synth['prefix']}{index:02d}", index, num_gaussians=synth["gaussians_per_avatar"], num_timesteps=2, seed=synth["seed"]
+    )
+    rules = region_settings(_conf("regions")["regions"])["rules"]
+    result = find_regions(demo.gaussians, demo.rig, landmarker, rules=rules, use_rig_regions=False)
+    scores = region_iou(result.labels, demo.rig.face_region_labels("skin"), face_areas(demo.rig))
+    print(index, {k: round(scores[k], 2) for k in SCORED})
+    for name in SCORED:
+        assert scores[name] >= 0.7, (name, scores[name])
 
 
 def test_the_regions_table_round_trips_and_rejects_bad_tables(demo, landmark_result):
@@ -192,5 +216,6 @@ def test_regions_on_the_real_lam_heads(name, landmarker):
     left, right = (centres[result.labels == f"{s}_eye"] for s in ("left", "right"))
     assert left[:, 0].mean() > right[:, 0].mean()  # the avatar's own left is +x
     assert centres[result.labels == "left_brow"][:, 1].mean() > left[:, 1].mean()  # brows above the eyes
-    assert centres[result.labels == "lips"][:, 1].mean() < centres[result.labels == "nose"][:, 1].mean()
+    height = {n: centres[result.labels == n][:, 1].mean() for n in ("lips", "mustache_zone", "nose")}
+    assert height["lips"] < height["mustache_zone"] < height["nose"]  # the mustache zone between nose and upper lip
     assert result.detached is not None and len(result.detached) == len(table)
