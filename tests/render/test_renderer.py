@@ -52,6 +52,22 @@ def test_isotropic_gaussian_centre_colour_and_one_sigma_radius():
     assert image.alpha[0, 0] == 0.0 and np.all(image.rgb[0, 0] == 0.0)
 
 
+@pytest.mark.parametrize("opacity", [0.9, 0.05, 1.0 / 255.0])
+def test_a_gaussian_ends_where_its_alpha_falls_below_one_255th(opacity):
+    """Every pixel with opacity * exp(power) >= 1/255 is drawn at that alpha, every other one is left out
+    (the compositor skips the exp below that exponent: it must not lose a pixel at the edge)."""
+    scale, depth = 0.01, 1.0
+    image = render(_splats([[0, 0, depth]], [[scale] * 3], [opacity], [[1.0, 1.0, 1.0]]), _camera(), background=(0, 0, 0))
+    sigma_px = np.sqrt((FOCAL * scale / depth) ** 2 + LOW_PASS)
+    ys, xs = np.mgrid[0:SIZE, 0:SIZE]
+    expected = opacity * np.exp(-0.5 * ((xs + 0.5 - SIZE / 2) ** 2 + (ys + 0.5 - SIZE / 2) ** 2) / sigma_px**2)
+    drawn = expected >= 1.0 / 255.0 + 1e-6
+    skipped = expected < 1.0 / 255.0 - 1e-6
+    assert drawn.sum() >= (1 if opacity > 1.0 / 255.0 else 0)
+    np.testing.assert_allclose(image.alpha[drawn], np.minimum(expected[drawn], 0.99), rtol=1e-3)
+    assert np.all(image.alpha[skipped] == 0.0)
+
+
 def test_two_overlapping_gaussians_composite_in_depth_order():
     front = ([0, 0, 1.0], [0.01] * 3, 0.6, [1.0, 0.0, 0.0])
     back = ([0, 0, 2.0], [0.02] * 3, 0.9, [0.0, 0.0, 1.0])
