@@ -1,0 +1,31 @@
+"""Run-time parameters override one key of a block in every conf env, not the whole block."""
+
+from pathlib import Path
+
+from kedro.config import OmegaConfigLoader
+
+from faceparts_pipeline.settings import CONFIG_LOADER_ARGS
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+
+
+def _parameters(env: str, runtime_params: dict | None = None) -> dict:
+    loader = OmegaConfigLoader(str(CONF), env=env, runtime_params=runtime_params, **CONFIG_LOADER_ARGS)
+    return loader["parameters"]
+
+
+def test_a_params_override_under_realheads_keeps_the_rest_of_the_block():
+    base = _parameters("realheads")
+    changed = _parameters("realheads", {"segment": {"training": {"cpu_bf16": True}}})
+    assert changed["segment"]["training"]["cpu_bf16"] is True
+    assert changed["segment"]["model"] == base["segment"]["model"]  # was dropped by Kedro's destructive merge
+    rest = {k: v for k, v in changed["segment"]["training"].items() if k != "cpu_bf16"}
+    assert rest == {k: v for k, v in base["segment"]["training"].items() if k != "cpu_bf16"}
+
+
+def test_the_realheads_env_still_sets_its_own_blocks():
+    params = _parameters("realheads")
+    assert params["avatars"] == ["lam_nyx", "lam_p2-1"]
+    assert [t["source"] for t in params["swap"]["transfers"]] == ["lam_p2-1", "lam_nyx"]
+    assert params["sweep"]["avatars"][:2] == ["lam_nyx", "lam_p2-1"]
+    assert params["segment"] == _parameters("base")["segment"]  # realheads leaves segment to base
