@@ -95,3 +95,32 @@ def test_evaluation_set_edits_equal_full_renders_and_originals_render_once(heads
             for view, camera in cameras.items():
                 full = real(avatar_splats(merged, target.rig, t), camera).to_uint8()
                 np.testing.assert_array_equal(images[f"edited/{pair['name']}/t{t:03d}_{view}"], full)
+
+
+def test_a_targets_splats_are_built_once_per_timestep_for_all_its_pairs(heads, monkeypatch):
+    """Frames come pair by pair (Kedro's save order); the target's splats of a timestep serve every pair."""
+    source, target = heads
+    data = {
+        h.gaussians.attrs[gt.ATTR_AVATAR]: {"point_cloud": h.gaussians, "rig": h.rig, "segment_gaussians": None} for h in heads
+    }
+    members = source.gaussians.copy()
+    members.insert(0, "segment_id", source.ground_truth["part"].astype(str).to_numpy())
+    data["tiny_00"]["segment_gaussians"] = members
+    plan = [
+        {"name": f"tiny_00__{c}__tiny_01", "kind": TRANSFER, "class": c, "source": "tiny_00", "segments": s, "target": "tiny_01"}
+        for c, s in (("beard", ["beard"]), ("eyes", ["left_eye", "right_eye"]), ("mustache", ["mustache"]))
+    ]
+    settings = resolve_settings({"timesteps": 3, "image_size": 48})
+    built = []
+    real = render_set.avatar_splats
+
+    def counted(table, rig, t, *args):
+        built.append((len(table), t))
+        return real(table, rig, t, *args)
+
+    monkeypatch.setattr(render_set, "avatar_splats", counted)
+    frames = render_evaluation_set(plan, data.__getitem__, settings, originals=["tiny_01"])
+    for key in sorted(frames):
+        frames[key]()
+    of_target = [t for n, t in built if n == len(target.gaussians)]
+    assert sorted(of_target) == render_set.evaluation_timesteps(target.rig, 3)  # each timestep once, not once per pair

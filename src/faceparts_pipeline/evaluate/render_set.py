@@ -58,8 +58,9 @@ class _LazyFrames:
     On the CPU an edited frame is its target's original frame with only the tiles the transfer touches
     composited again (:mod:`faceparts_pipeline.render.edit`; pixel for pixel what a full render gives),
     so each original frame is rendered once, kept (uint8) until its last edit and its own key have used
-    it, and never rendered twice. The last avatar's splats are kept, so the views of one timestep share
-    them. With gsplat on CUDA, every frame is rendered whole as before.
+    it, and never rendered twice. An original's splats are kept for each timestep (every pair of its
+    target and every view reuse them; memory: timesteps x Gaussians x ~60 floats).
+    With gsplat on CUDA, every frame is rendered whole as before.
     """
 
     def __init__(self, build: Callable[[str], tuple[pd.DataFrame, Rig] | _Edited], rigs: dict[str, Rig],
@@ -68,6 +69,7 @@ class _LazyFrames:
         self._incremental = not gsplat_available()
         self._avatars: dict[str, tuple[pd.DataFrame, Rig] | _Edited] = {}
         self._splats: dict[tuple[str, int], Splats] = {}
+        self._original_splats: dict[tuple[str, int], Splats] = {}  # a render node renders one target's timesteps
         self._originals: dict[tuple[str, int, str], np.ndarray] = {}  # uint8 frames still to be used
         # how many more times each original frame is needed (only by its own key when edits render whole)
         self._uses = dict(uses) if self._incremental else dict.fromkeys(uses, 1)
@@ -79,7 +81,12 @@ class _LazyFrames:
         return self._avatars[folder]
 
     def _splats_of(self, key: str, table: pd.DataFrame, rig: Rig, timestep: int) -> Splats:
-        """Splats of ``key``'s avatar at ``timestep``; the last few are kept (a target's and its segment's)."""
+        """Splats of ``key``'s avatar at ``timestep``: an original's are kept for every timestep (each pair
+        of its target uses them again: frames come pair by pair), an edit's segment only for the last few."""
+        if key.startswith("original/"):
+            if (key, timestep) not in self._original_splats:
+                self._original_splats[(key, timestep)] = avatar_splats(table, rig, timestep)
+            return self._original_splats[(key, timestep)]
         if (key, timestep) not in self._splats:
             self._splats[(key, timestep)] = avatar_splats(table, rig, timestep)
             while len(self._splats) > 4:
