@@ -12,4 +12,11 @@ regions:
     brow_grow: 0.12         # brows grow 0.12 (default 0.06): LAM's landmark brows sit a few mm above the real ones ...
     brow_zone_grow: 0.12    # ... so their dark hair is looked for that far round the landmark brow (default 0.06) ...
     brow_close: 0.0         # ... and only the dark faces themselves are the brow (default 0.03: LAM's skin there is sparse)
+    # DEPARTURE (issue 13): on LAM heads the lip corners and the upper lip line lie just outside MediaPipe's outer lip
+    # contour (lips IoU 0.67 / 0.56 -> 0.77 / 0.78 on nyx / p2-1 at 0.03; 0.02-0.06 all above 0.74); default 0
+    lips_grow: 0.03
+    # DEPARTURE (issue 13): eyeball Gaussians hidden behind the lids from every view yet more opaque than this draw the
+    # lids' shading through LAM's translucent lid Gaussians (rendering without them lightens the lids by up to 40/255):
+    # they are skin, not eye (eyes 0.65 / 0.73 -> 0.75 / 0.80). 0 = off: the whole eyeball piece is the eye
+    lid_min_opacity: 0.006
   picture_size: 320         # pixels per view of data/08_reporting/<avatar>/regions.png

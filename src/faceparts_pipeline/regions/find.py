@@ -43,6 +43,7 @@ from faceparts_pipeline.regions.lift import (
     LiftedLandmarks,
     Surface,
     appearance,
+    camera_rays,
     gaussian_surface,
     lift_landmarks,
     mesh_surface,
@@ -103,6 +104,8 @@ class RegionResult:
     # rigged avatars: Gaussians far from their bound face (LAM's hair and shoulders) labelled by where they are
     detached: np.ndarray | None = None  # (G,) bool
     detached_labels: np.ndarray | None = None  # (G,) region of each Gaussian's own position ("" where attached)
+    # rigged avatars with separate eyeballs: Gaussians of a landmark eye's eyeball that draw the lid (``lid_gaussians``)
+    through_lids: np.ndarray | None = None  # (G,) bool
 
     def faces_of(self, region: str) -> np.ndarray:
         """Element ids of one region."""
@@ -229,6 +232,10 @@ def find_regions(
         # every face it compared name by name, ~1 min for a 100k head)
         labels[~has & np.isin(labels, np.unique(own[has].astype(str)))] = "skin"
         labels[has], origin[has] = own[has], ORIGIN_RIG
+    through = None
+    if surface.kind == "face" and pieces is not None and lifted is not None and (rules or GrowRules()).lid_min_opacity > 0:
+        eyes = np.isin(labels, ["left_eye", "right_eye"]) & (origin == ORIGIN_LANDMARKS)
+        through = lid_gaussians(table, placed, surface, pieces, eyes, cams, (rules or GrowRules()).lid_min_opacity)
     if far is not None:
         far_labels = np.full(len(table), "", dtype=object)
         if far.any():
@@ -240,7 +247,43 @@ def find_regions(
         "regions of %s (%s, views %s): %s", table.attrs.get(gt.ATTR_AVATAR, "?"), surface.kind, [v.name for v in found], counts
     )
     names = tuple(v.name for v in found)
-    return RegionResult(surface.kind, labels, origin, grown, lifted, names, model, far, far_labels)
+    if through is not None:
+        log.info("regions: %d eyeball Gaussians hidden behind the lids yet opaque enough to draw them: skin", through.sum())
+    return RegionResult(surface.kind, labels, origin, grown, lifted, names, model, far, far_labels, through)
+
+
+def lid_gaussians(
+    table: pd.DataFrame,
+    placed: pd.DataFrame,
+    surface: Surface,
+    pieces: np.ndarray,
+    eye_faces: np.ndarray,
+    cameras: Sequence,
+    min_opacity: float,
+) -> np.ndarray:
+    """Gaussians bound to ``eye_faces`` of a separate mesh piece (an eyeball) that every camera sees behind the
+    head's main piece (the lids), yet with opacity above ``min_opacity``: on LAM heads they draw the lids' shading
+    through translucent lid Gaussians (leaving them out lightens the lids visibly), so they look like skin."""
+    import trimesh  # noqa: PLC0415
+
+    binding = table[gt.BINDING].to_numpy().astype(np.int64)
+    main = np.bincount(pieces).argmax()
+    opacity = 1.0 / (1.0 + np.exp(-table[gt.OPACITY].to_numpy(np.float64)))
+    ids = np.flatnonzero(eye_faces[binding] & (pieces[binding] != main) & (opacity > min_opacity))
+    out = np.zeros(len(table), dtype=bool)
+    if not len(ids):
+        return out
+    lids = trimesh.Trimesh(surface.mesh.vertices, surface.mesh.faces[pieces == main], process=False, validate=False)
+    points = placed[gt.POSITION].to_numpy(np.float64)[ids]
+    hidden = np.ones(len(ids), dtype=bool)
+    for camera in cameras:
+        origins, directions = camera_rays(camera, camera.project(points)[0])
+        locations, rays, _ = lids.ray.intersects_location(origins, directions, multiple_hits=False)
+        hit = np.full(len(ids), np.inf)
+        hit[rays] = np.linalg.norm(locations - origins[rays], axis=1)
+        hidden &= np.linalg.norm(points - camera.position, axis=1) > hit
+    out[ids[hidden]] = True
+    return out
 
 
 def gaussian_regions(table: pd.DataFrame, result: RegionResult, by_position: bool = False) -> np.ndarray:
@@ -252,6 +295,9 @@ def gaussian_regions(table: pd.DataFrame, result: RegionResult, by_position: boo
     if by_position and result.detached is not None:
         labels = labels.copy()
         labels[result.detached] = result.detached_labels[result.detached]
+    if by_position and result.through_lids is not None:
+        labels = labels.copy()
+        labels[result.through_lids] = "skin"
     return labels
 
 

@@ -61,6 +61,7 @@ class GrowRules:
     brow_darker: float = 0.3  # ... hair darker than the skin by this share ...
     brow_min_dark: float = 0.3  # ... used when it covers at least this share of the outline's elements ...
     brow_close: float = 0.03  # ... with the zone's elements this close to that hair
+    lips_grow: float = 0.0  # the outer lip contour grows by this much (LAM: corners and lip line lie just outside it)
     lips_redder: float = 0.15  # with colours: lips are redder (green / red lower by this share) than the skin ...
     lips_min_light: float = 0.5  # ... and not as dark as hair (at least this share of the skin's luminance) ...
     lips_close: float = 0.03  # ... with the outline's elements this close to such colour ...
@@ -78,6 +79,9 @@ class GrowRules:
     eye_depth: float = 0.3  # ... and unseen elements this far behind it, and within ...
     eyeball_grow: float = 0.12  # ... this much of it, are the eyeball (on meshes whose eyeballs are not separate pieces)
     mouth_depth: float = 0.8  # unseen elements this far behind the lips are the mouth's inside
+    # an eyeball Gaussian hidden behind the lids from every view yet this opaque draws the lid through them
+    # (LAM's translucent lids: the eye-socket shading); it goes with the skin. 0 = off (the whole eyeball is the eye)
+    lid_min_opacity: float = 0.0
     eyeball_max_share: float = 0.2  # a separate mesh piece this small (share of all faces) can be an eyeball (FLAME's: 11%)
 
 
@@ -367,7 +371,7 @@ def grow_regions(
     lip_top = float(np.nanmax(lh[outer]))  # the zone reaches down to the upper lip (lips are put over it later)
     above_lip = h > max(m.corner_h, min(lip_top, m.nose_base - rules.mustache_height))
     put("mustache_zone", seen & front_half & mouth_wide & below_nose & above_lip)
-    in_lips = _inside(luh[outer], uh) & front_half
+    in_lips = _inside(luh[outer], uh, rules.lips_grow) & front_half
     mouth = (f > np.nanmin(lf[outer]) - rules.mouth_depth) & (f < np.nanmax(lf[outer]))
     lips = in_lips & seen
     skin = seen & np.isin(label, ["forehead", "left_cheek", "right_cheek"])
