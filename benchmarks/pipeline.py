@@ -30,6 +30,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+import numba
 import numpy as np
 import pandas as pd
 import torch
@@ -49,6 +50,7 @@ from faceparts_pipeline.ply_io import read_ply, write_gaussian_ply
 from faceparts_pipeline.render import orbit_camera
 from faceparts_pipeline.render.pictures import avatar_splats
 from faceparts_pipeline.render.projection import project, project_cpu
+from faceparts_pipeline.render.rasterize import TILE, bin_gaussians, composite
 from faceparts_pipeline.segment.inputs import build_features, globalize_avatar
 from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
@@ -155,21 +157,81 @@ def bf16_ratio(features: pd.DataFrame, segment: dict, rounds: int = 5) -> float:
     return statistics.median(f / b for f, b in zip(seconds[False], seconds[True], strict=True))
 
 
+@numba.njit(parallel=True, fastmath=True)
+def _composite_exp_everywhere(offsets, ids, xy, conic, radius, rgb, opacity, width, height, tile, background):
+    """The compositor as it was: an exp for every pixel of a Gaussian's box (the baseline of the cut-off)."""
+    tiles_x = (width + tile - 1) // tile
+    out = np.empty((height, width, 3), dtype=np.float32)
+    for t in numba.prange(tiles_x * ((height + tile - 1) // tile)):
+        x0, y0 = (t % tiles_x) * tile, (t // tiles_x) * tile
+        x1, y1 = min(x0 + tile, width), min(y0 + tile, height)
+        acc = np.zeros((tile, tile, 3), dtype=np.float32)
+        trans = np.ones((tile, tile), dtype=np.float32)
+        for k in range(offsets[t], offsets[t + 1]):
+            g = ids[k]
+            gx, gy, r = xy[g, 0], xy[g, 1], radius[g]
+            for py in range(max(y0, int(gy - r)), min(y1, int(gy + r) + 1)):
+                dy = py + 0.5 - gy
+                for px in range(max(x0, int(gx - r)), min(x1, int(gx + r) + 1)):
+                    tr = trans[py - y0, px - x0]
+                    if tr < 1e-4:
+                        continue
+                    dx = px + 0.5 - gx
+                    power = -0.5 * (conic[g, 0] * dx * dx + conic[g, 2] * dy * dy) - conic[g, 1] * dx * dy
+                    if power > 0.0:
+                        continue
+                    alpha = min(0.99, opacity[g] * np.exp(power))
+                    if alpha < 1.0 / 255.0:
+                        continue
+                    for ch in range(3):
+                        acc[py - y0, px - x0, ch] += alpha * tr * rgb[g, ch]
+                    trans[py - y0, px - x0] = tr * (1.0 - alpha)
+        for py in range(y0, y1):
+            for px in range(x0, x1):
+                for ch in range(3):
+                    out[py, px, ch] = acc[py - y0, px - x0, ch] + trans[py - y0, px - x0] * background[ch]
+    return out
+
+
+def _late_epochs(xyz: np.ndarray, targets: np.ndarray, flush: bool) -> float:
+    """Seconds of 2 epochs at the end of the tau schedule (tau 0.1, hard samples), denormals flushed or not."""
+    segment = _params("segment")
+    late = {"epochs": 2, "tau_start": 0.1, "hard_from": 0.0, "stop_patience": 0, "flush_denormals": flush}
+    config = TrainingConfig(**{**segment["training"], **late})
+    return sum(
+        train_disentangler(xyz, targets, DisentanglerConfig.from_dict(segment["model"]), config, progress=False).epoch_seconds
+    )
+
+
 def lever_ratios(rounds: int = 5) -> None:
-    """In one process, alternating: the old and new PLY decoding, and the torch and numba projections."""
+    """In one process, alternating: the old and new PLY decoding, the torch and numba projections, the
+    compositor with and without its exp cut-off, and late training epochs with and without flushed denormals."""
     avatar = synthesize_avatar("bench_00", 0, num_gaussians=SEGMENT_GAUSSIANS, num_timesteps=2, seed=42)
     data = write_gaussian_ply(avatar.gaussians)
     splats = avatar_splats(avatar.gaussians, avatar.rig, 0)
     camera = orbit_camera(30.0, 5.0, size=512)
-    project_cpu(splats, camera)  # compiled once, before timing
+    screen = project_cpu(splats, camera)  # compiled once, before timing
+    order = np.argsort(screen.depth, kind="stable").astype(np.int64)
+    offsets, ids = bin_gaussians(screen.xy, screen.radius, order, camera.width, camera.height, TILE)
+    binned = (offsets, ids, screen.xy, screen.conic, screen.radius, screen.rgb, screen.opacity)
+    frame = (camera.width, camera.height, TILE, np.zeros(3, dtype=np.float32))
+    _composite_exp_everywhere(*binned, *frame), composite(*binned, *frame)  # compiled before timing
+    world = globalize_avatar(avatar.gaussians, avatar.rig, _params("segment"))
+    features = build_features(world)
+    xyz = features[nodes.INPUT_COLUMNS].to_numpy(np.float32)
+    targets = features[nodes.FEATURE_NAMES].to_numpy(np.float32)
     pairs = {
         "PLY decode: plyfile per element / zero-copy view": (
             lambda: PlyData.read(io.BytesIO(data)), lambda: read_ply(data, "bench.ply")),
         "projection 512 px: torch / numba": (lambda: project(splats, camera), lambda: project_cpu(splats, camera)),
+        "compositing 512 px: exp everywhere / cut-off": (
+            lambda: _composite_exp_everywhere(*binned, *frame), lambda: composite(*binned, *frame)),
+        "2 late epochs (tau 0.1): denormals kept / flushed": (
+            lambda: _late_epochs(xyz, targets, False), lambda: _late_epochs(xyz, targets, True)),
     }  # fmt: skip
     for name, (old, new) in pairs.items():
         ratios, olds, news = [], [], []
-        for _ in range(rounds if "PLY" not in name else 2):  # the old PLY path takes seconds a round
+        for _ in range(rounds if "PLY" not in name and "epochs" not in name else 2):  # seconds a round
             start = time.perf_counter()
             with torch.no_grad():
                 old()
@@ -179,7 +241,7 @@ def lever_ratios(rounds: int = 5) -> None:
             olds.append(middle - start)
             news.append(end - middle)
             ratios.append((middle - start) / (end - middle))
-        print(f"{name}: {statistics.median(olds):.3f} s / {statistics.median(news):.4f} s = {statistics.median(ratios):.0f}x")
+        print(f"{name}: {statistics.median(olds):.3f} s / {statistics.median(news):.4f} s = {statistics.median(ratios):.1f}x")
 
 
 def _truth_segments(avatar) -> pd.DataFrame:

@@ -14,7 +14,7 @@ import logging
 import math
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -49,6 +49,7 @@ class TrainingConfig:
     stop_min_delta: float = 0.01
     min_epochs: int = 10
     cpu_bf16: bool = False  # MLP matmuls in bf16 autocast on the CPU (labels then differ slightly: see README)
+    flush_denormals: bool = True  # CPU: denormal floats flushed to zero while training (see the module docstring)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -135,7 +136,7 @@ def train_disentangler(
     bf16 = config.cpu_bf16 and device.type == "cpu"
     losses, mses, seconds = [], [], []
     stopped = False
-    with flushed_denormals():  # CPU: see the module docstring (no effect on CUDA)
+    with flushed_denormals() if config.flush_denormals else nullcontext():  # CPU only: see the module docstring
         bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
         for epoch in bar:
             started = time.perf_counter()
