@@ -193,19 +193,26 @@ def _composite_exp_everywhere(offsets, ids, xy, conic, radius, rgb, opacity, wid
     return out
 
 
-def _late_epochs(xyz: np.ndarray, targets: np.ndarray, flush: bool) -> float:
-    """Seconds of 2 epochs at the end of the tau schedule (tau 0.1, hard samples), denormals flushed or not."""
+def _training_seconds(xyz: np.ndarray, targets: np.ndarray, flush: bool) -> float:
+    """Seconds of the conf's training (stop rule included), denormals flushed or not (they appear only once
+    the bottleneck is confident, late in the schedule, so the whole run is timed)."""
     segment = _params("segment")
-    late = {"epochs": 2, "tau_start": 0.1, "hard_from": 0.0, "stop_patience": 0, "flush_denormals": flush}
-    config = TrainingConfig(**{**segment["training"], **late})
-    return sum(
-        train_disentangler(xyz, targets, DisentanglerConfig.from_dict(segment["model"]), config, progress=False).epoch_seconds
-    )
+    config = TrainingConfig(**{**segment["training"], "flush_denormals": flush})
+    result = train_disentangler(xyz, targets, DisentanglerConfig.from_dict(segment["model"]), config, progress=False)
+    return sum(result.epoch_seconds)
+
+
+def _no_grad(func, *args):
+    def call():
+        with torch.no_grad():
+            return func(*args)
+
+    return call
 
 
 def lever_ratios(rounds: int = 5) -> None:
     """In one process, alternating: the old and new PLY decoding, the torch and numba projections, the
-    compositor with and without its exp cut-off, and late training epochs with and without flushed denormals."""
+    compositor with and without its exp cut-off, and training with and without flushed denormals."""
     avatar = synthesize_avatar("bench_00", 0, num_gaussians=SEGMENT_GAUSSIANS, num_timesteps=2, seed=42)
     data = write_gaussian_ply(avatar.gaussians)
     splats = avatar_splats(avatar.gaussians, avatar.rig, 0)
@@ -223,18 +230,17 @@ def lever_ratios(rounds: int = 5) -> None:
     pairs = {
         "PLY decode: plyfile per element / zero-copy view": (
             lambda: PlyData.read(io.BytesIO(data)), lambda: read_ply(data, "bench.ply")),
-        "projection 512 px: torch / numba": (lambda: project(splats, camera), lambda: project_cpu(splats, camera)),
+        "projection 512 px: torch / numba": (_no_grad(project, splats, camera), lambda: project_cpu(splats, camera)),
         "compositing 512 px: exp everywhere / cut-off": (
             lambda: _composite_exp_everywhere(*binned, *frame), lambda: composite(*binned, *frame)),
-        "2 late epochs (tau 0.1): denormals kept / flushed": (
-            lambda: _late_epochs(xyz, targets, False), lambda: _late_epochs(xyz, targets, True)),
+        "training (100k): denormals kept / flushed": (
+            lambda: _training_seconds(xyz, targets, False), lambda: _training_seconds(xyz, targets, True)),
     }  # fmt: skip
     for name, (old, new) in pairs.items():
         ratios, olds, news = [], [], []
-        for _ in range(rounds if "PLY" not in name and "epochs" not in name else 2):  # seconds a round
+        for _ in range(rounds if "PLY" not in name and "training" not in name else 1):  # seconds a round
             start = time.perf_counter()
-            with torch.no_grad():
-                old()
+            old()
             middle = time.perf_counter()
             new()
             end = time.perf_counter()
