@@ -68,8 +68,9 @@ def test_edited_frame_is_the_full_render_of_the_edited_avatar(heads, strategy, p
     assert not np.array_equal(image, original)
 
 
-def test_evaluation_set_edits_equal_full_renders_and_originals_render_once(heads, monkeypatch):
-    source, target = heads
+def _evaluation_inputs(heads, classes):
+    """Both tiny heads as evaluate sees them (tiny_00's true parts as its segments) and a plan of ``classes``."""
+    source = heads[0]
     data = {
         h.gaussians.attrs[gt.ATTR_AVATAR]: {"point_cloud": h.gaussians, "rig": h.rig, "segment_gaussians": None} for h in heads
     }
@@ -78,8 +79,14 @@ def test_evaluation_set_edits_equal_full_renders_and_originals_render_once(heads
     data["tiny_00"]["segment_gaussians"] = members
     plan = [
         {"name": f"tiny_00__{c}__tiny_01", "kind": TRANSFER, "class": c, "source": "tiny_00", "segments": s, "target": "tiny_01"}
-        for c, s in (("beard", ["beard"]), ("eyes", ["left_eye", "right_eye"]))
+        for c, s in classes
     ]
+    return data, plan
+
+
+def test_evaluation_set_edits_equal_full_renders_and_originals_render_once(heads, monkeypatch):
+    source, target = heads
+    data, plan = _evaluation_inputs(heads, (("beard", ["beard"]), ("eyes", ["left_eye", "right_eye"])))
     settings = resolve_settings({"timesteps": 2, "image_size": 64})
     calls = []
     real = render_set.render
@@ -99,17 +106,9 @@ def test_evaluation_set_edits_equal_full_renders_and_originals_render_once(heads
 
 def test_a_targets_splats_are_built_once_per_timestep_for_all_its_pairs(heads, monkeypatch):
     """Frames come pair by pair (Kedro's save order); the target's splats of a timestep serve every pair."""
-    source, target = heads
-    data = {
-        h.gaussians.attrs[gt.ATTR_AVATAR]: {"point_cloud": h.gaussians, "rig": h.rig, "segment_gaussians": None} for h in heads
-    }
-    members = source.gaussians.copy()
-    members.insert(0, "segment_id", source.ground_truth["part"].astype(str).to_numpy())
-    data["tiny_00"]["segment_gaussians"] = members
-    plan = [
-        {"name": f"tiny_00__{c}__tiny_01", "kind": TRANSFER, "class": c, "source": "tiny_00", "segments": s, "target": "tiny_01"}
-        for c, s in (("beard", ["beard"]), ("eyes", ["left_eye", "right_eye"]), ("mustache", ["mustache"]))
-    ]
+    target = heads[1]
+    classes = (("beard", ["beard"]), ("eyes", ["left_eye", "right_eye"]), ("mustache", ["mustache"]))
+    data, plan = _evaluation_inputs(heads, classes)
     settings = resolve_settings({"timesteps": 3, "image_size": 48})
     built = []
     real = render_set.avatar_splats
