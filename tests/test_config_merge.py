@@ -2,15 +2,13 @@
 
 from pathlib import Path
 
-from kedro.config import OmegaConfigLoader
-
-from faceparts_pipeline.settings import CONFIG_LOADER_ARGS
+from faceparts_pipeline.settings import CONFIG_LOADER_ARGS, CONFIG_LOADER_CLASS
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 
 
 def _parameters(env: str, runtime_params: dict | None = None) -> dict:
-    loader = OmegaConfigLoader(str(CONF), env=env, runtime_params=runtime_params, **CONFIG_LOADER_ARGS)
+    loader = CONFIG_LOADER_CLASS(str(CONF), env=env, runtime_params=runtime_params, **CONFIG_LOADER_ARGS)
     return loader["parameters"]
 
 
@@ -21,6 +19,14 @@ def test_a_params_override_under_realheads_keeps_the_rest_of_the_block():
     assert changed["segment"]["model"] == base["segment"]["model"]  # was dropped by Kedro's destructive merge
     rest = {k: v for k, v in changed["segment"]["training"].items() if k != "cpu_bf16"}
     assert rest == {k: v for k, v in base["segment"]["training"].items() if k != "cpu_bf16"}
+
+
+def test_a_block_the_env_sets_still_replaces_bases_and_takes_the_override():
+    base_sweep = _parameters("base")["sweep"]
+    changed = _parameters("realheads", {"sweep": {"min_samples": 25}})
+    assert changed["sweep"]["min_samples"] == 25
+    assert changed["sweep"]["avatars"] == _parameters("realheads")["sweep"]["avatars"] != base_sweep["avatars"]
+    assert set(changed["sweep"]) == set(_parameters("realheads")["sweep"])  # realheads' block, not base's merged in
 
 
 def test_the_realheads_env_still_sets_its_own_blocks():

@@ -5,7 +5,7 @@
 # (KEDRO_ENV rather than --env: the avatar namespaces are built before Kedro reads --env.)
 avatars: [lam_nyx, lam_p2-1]
 
-swap:  # merged into base's swap key by key (settings.py: soft merge); every key is set here all the same
+swap:  # replaces base's swap block whole (Kedro merges top-level keys), so every key is here
   source: null
   segments: null
   target: null
@@ -19,7 +19,7 @@ swap:  # merged into base's swap key by key (settings.py: soft merge); every key
     - {source: lam_nyx, segments: [hair], target: lam_p2-1, hair_transplant: true}
 
 sweep:  # the real heads beside two demo heads (`make demo` or `kedro run --pipeline=synthesize` makes those);
-  # merged into base's sweep key by key; every key is set here all the same
+  # replaces base's sweep block whole, so every key is here
   avatars: [lam_nyx, lam_p2-1, demo_00, demo_01]
   k: [3, 4, 5, 6, 7]
   eps: [auto]
