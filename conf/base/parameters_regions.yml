@@ -12,6 +12,10 @@ regions:
     brow_grow: 0.12         # brows grow 0.12 (default 0.06): LAM's landmark brows sit a few mm above the real ones ...
     brow_zone_grow: 0.12    # ... so their dark hair is looked for that far round the landmark brow (default 0.06) ...
     brow_close: 0.0         # ... and only the dark faces themselves are the brow (default 0.03: LAM's skin there is sparse)
+    # DEPARTURE (issue 13): LAM's mesh is sparse at the brows (2.2 mm between vertices, one Gaussian each), so a brow's
+    # tail and lower edge lie on large faces labelled skin; a Gaussian on a landmark skin / forehead face takes the brow
+    # its own position lies in (p2-1's brows kept 38-40% of their Gaussians without it). Rig regions keep priority. 0 = off
+    brow_by_position: 1.0
     mustache_below_nose_share: 0.22  # the mustache zone starts 0.22 of the way down from the nose's base to the mouth
                             # corners: a share of the face's own upper lip, so narrow-set eyes do not move it into the nose
     # DEPARTURE (issue 13): on LAM heads the lip corners and the upper lip line lie just outside MediaPipe's outer lip

@@ -73,7 +73,12 @@ segment:
     parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard, clothing]
     # strand parts take only Gaussians darker than the skin's median luminance by this share (null: no colour
     # rule): on lam_nyx the chin's skin fell in a non-skin channel and became a 334-Gaussian "beard"
-    strand_darker: 0.2
+    # DEPARTURE (issue 13): 0.3, the bar the brow region rule (regions.rules.brow_darker) sets too (was 0.2)
+    strand_darker: 0.3
+    # DEPARTURE (issue 13): strand parts take only Gaussians at least this opaque (0 = all). LAM draws the shading round
+    # the brows and the ink hatching of p2-1's jaw with faint dark Gaussians (median opacity 0.15-0.18, the hair's
+    # 0.26-0.41) that the ground truth's labeller, going by what the renders show, counts as skin
+    strand_min_opacity: 0.15
   # rig region -> part name; a strand part must look like strands: elongated splats (median longest /
   # second axis >= min_elongation), or a channel that does not carry the skin (real captures' brows are not elongated)
   semantic:

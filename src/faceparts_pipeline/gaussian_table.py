@@ -149,6 +149,11 @@ def rgb_from_dc(f_dc: np.ndarray) -> np.ndarray:
     return 0.5 + SH_C0 * np.asarray(f_dc)
 
 
+def opacity_of(table: pd.DataFrame) -> np.ndarray:
+    """Each Gaussian's opacity in 0..1 (the table holds its logit)."""
+    return 1.0 / (1.0 + np.exp(-table[OPACITY].to_numpy(np.float64)))
+
+
 def dc_from_rgb(rgb: np.ndarray) -> np.ndarray:
     """Inverse of :func:`rgb_from_dc`."""
     return (np.asarray(rgb) - 0.5) / SH_C0

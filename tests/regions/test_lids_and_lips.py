@@ -72,3 +72,17 @@ def test_a_grown_lip_contour_takes_the_lips_and_a_rim_round_them(demo_regions):
     assert lips.sum() > 20
     assert wider.sum() > lips.sum()
     assert (wider & lips).sum() >= 0.95 * lips.sum()  # the rim is added, the lips themselves stay (nose/brows may overlap)
+
+
+def test_a_gaussian_on_a_landmark_skin_face_takes_the_brow_its_own_position_lies_in():
+    from faceparts_pipeline.regions.find import ORIGIN_LANDMARKS, ORIGIN_RIG, brows_by_position  # noqa: PLC0415
+
+    face = np.array(["skin", "forehead", "left_brow", "skin", "left_eye", "skin", "skin"], dtype=object)
+    origin = np.array([ORIGIN_LANDMARKS] * 5 + [ORIGIN_RIG, ORIGIN_LANDMARKS], dtype=object)
+    own = np.array(["left_brow", "right_brow", "left_brow", "skin", "left_brow", "left_brow", "left_brow"], dtype=object)
+    far = np.array([False] * 6 + [True])
+    got = brows_by_position(face, origin, own, far)
+    # a brow's tail on a skin face and a brow over the forehead's edge are brow; a brow face keeps its brow
+    assert list(got[:3]) == ["left_brow", "right_brow", "left_brow"]
+    # not: a Gaussian whose own position is skin, one on an eye face, one on a rig's face, one far from its face
+    assert list(got[3:]) == ["", "", "", ""]

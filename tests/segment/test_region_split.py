@@ -88,3 +88,24 @@ def test_a_strand_part_keeps_only_hair_darker_than_the_skin():
     assert set(chin) == {"1_0"}  # the skin-coloured chin stays where clustering put it
     no_rule = split_by_regions(channels, clusters, parts, STRANDS, SplitSettings(min_size=5, strand_darker=None), colours)[1]
     assert len(set(no_rule[40:70])) == 1 and no_rule[40] != 0  # without the colour rule the whole chin is beard
+
+
+def test_a_strand_part_keeps_only_gaussians_opaque_enough_to_be_seen_as_hair():
+    # a brow of 12 opaque dark Gaussians and 10 faint dark ones beside it (LAM's shading round a brow, ink hatching)
+    parts = np.array(["skin"] * 40 + ["left_eyebrow"] * 22 + ["lips"] * 10, dtype=object)
+    channels = np.array([0] * 40 + [1] * 22 + [1] * 10)
+    clusters = np.zeros(len(parts), dtype=int)
+    colours = np.full((len(parts), 3), 0.7)
+    colours[40:62] = 0.2
+    opacity = np.full(len(parts), 0.4)
+    opacity[52:62] = 0.08  # the faint ones
+    opacity[62:] = 0.05  # faint lips: not a strand part, kept whole
+    settings = SplitSettings(min_size=5, strand_min_opacity=0.15)
+    out_channels, out = split_by_regions(channels, clusters, parts, STRANDS, settings, colours, opacity)
+    key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
+    brow, faint, lips = key[40:52], key[52:62], key[62:]
+    assert len(set(brow)) == 1 and brow[0] != "1_0"  # the opaque hair is the brow segment
+    assert set(faint) == {"1_0"}  # the faint Gaussians stay where clustering put them
+    assert len(set(lips)) == 1 and lips[0] not in {"1_0", brow[0]}  # the rule is for strand parts only
+    everything = split_by_regions(channels, clusters, parts, STRANDS, SETTINGS, colours, opacity)[1]
+    assert len(set(everything[40:62])) == 1 and everything[40] != 0  # without it the faint ones join the brow

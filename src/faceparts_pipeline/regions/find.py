@@ -106,6 +106,9 @@ class RegionResult:
     detached_labels: np.ndarray | None = None  # (G,) region of each Gaussian's own position ("" where attached)
     # rigged avatars with separate eyeballs: Gaussians of a landmark eye's eyeball that draw the lid (``lid_gaussians``)
     through_lids: np.ndarray | None = None  # (G,) bool
+    # rigged avatars (GrowRules.brow_by_position): the brow each Gaussian's own position is in, where its landmark-labelled
+    # face is skin, forehead or brow ("" elsewhere): LAM's faces at the brows are large and sparse
+    brows_by_position: np.ndarray | None = None  # (G,) region names
 
     def faces_of(self, region: str) -> np.ndarray:
         """Element ids of one region."""
@@ -242,6 +245,9 @@ def find_regions(
             far_labels[far] = by_position[far]
             # hair hangs from the scalp: a far Gaussian of a scalp face stays scalp unless it is down on the body
             far_labels[far & (labels_of(labels, table) == "scalp") & (far_labels != "clothing")] = "scalp"
+    brows = None
+    if far is not None and (rules or GrowRules()).brow_by_position > 0:
+        brows = brows_by_position(labels_of(labels, table), labels_of(origin, table), by_position, far)
     counts = {name: int((labels == name).sum()) for name in REGIONS if (labels == name).any()}
     log.info(
         "regions of %s (%s, views %s): %s", table.attrs.get(gt.ATTR_AVATAR, "?"), surface.kind, [v.name for v in found], counts
@@ -249,7 +255,24 @@ def find_regions(
     names = tuple(v.name for v in found)
     if through is not None:
         log.info("regions: %d eyeball Gaussians hidden behind the lids yet opaque enough to draw them: skin", through.sum())
-    return RegionResult(surface.kind, labels, origin, grown, lifted, names, model, far, far_labels, through)
+    if brows is not None:
+        log.info("regions: %d Gaussians lie in a brow by their own position: brow", int((brows != "").sum()))
+    return RegionResult(surface.kind, labels, origin, grown, lifted, names, model, far, far_labels, through, brows)
+
+
+BROWS = ("left_brow", "right_brow")
+
+
+def brows_by_position(face_label: np.ndarray, face_origin: np.ndarray, own: np.ndarray, far: np.ndarray) -> np.ndarray:
+    """The brow each Gaussian's own position lies in (``own``: its region by position), for the Gaussians attached to
+    a landmark-labelled skin, forehead or brow face (``face_label`` / ``face_origin`` of its bound face); "" elsewhere.
+
+    On LAM heads a vertex carries one Gaussian and the mesh is sparse at the brows, so a face there spans a brow's edge
+    and the skin beside it: by face, a brow's tail and lower edge are skin. A rig's own regions are left alone.
+    """
+    mine = np.isin(own, BROWS) & ~np.asarray(far, dtype=bool) & (np.asarray(face_origin) == ORIGIN_LANDMARKS)
+    mine &= np.isin(face_label, ["skin", "forehead", *BROWS])
+    return np.where(mine, own, "").astype(object)
 
 
 def lid_gaussians(
@@ -295,6 +318,10 @@ def gaussian_regions(table: pd.DataFrame, result: RegionResult, by_position: boo
     if by_position and result.detached is not None:
         labels = labels.copy()
         labels[result.detached] = result.detached_labels[result.detached]
+    if by_position and result.brows_by_position is not None:
+        labels = labels.copy()
+        mine = result.brows_by_position != ""
+        labels[mine] = result.brows_by_position[mine]
     if by_position and result.through_lids is not None:
         labels = labels.copy()
         labels[result.through_lids] = "skin"

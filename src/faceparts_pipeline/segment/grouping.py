@@ -33,7 +33,12 @@ def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
     darker = split.get("strand_darker", SplitSettings.strand_darker)
     if darker is not None and (isinstance(darker, bool) or not isinstance(darker, int | float) or not 0 <= darker < 1):
         raise ValueError(f"segment parameter 'split.strand_darker': expected null or a share in [0, 1), found {darker!r}")
-    return SplitSettings(tuple(split.get("parts", SplitSettings.parts)), min_size, None if darker is None else float(darker))
+    opaque = split.get("strand_min_opacity", SplitSettings.strand_min_opacity)
+    if isinstance(opaque, bool) or not isinstance(opaque, int | float) or not 0 <= opaque < 1:
+        raise ValueError(f"segment parameter 'split.strand_min_opacity': expected a share in [0, 1), found {opaque!r}")
+    return SplitSettings(
+        tuple(split.get("parts", SplitSettings.parts)), min_size, None if darker is None else float(darker), float(opaque)
+    )
 
 
 def group_segments(
@@ -45,10 +50,12 @@ def group_segments(
     faces: np.ndarray | None = None,
     vertices: np.ndarray | None = None,
     colours: np.ndarray | None = None,
+    opacity: np.ndarray | None = None,
 ) -> Grouping:
     """Cluster as ``segment['dbscan']`` says, then split along ``regions`` (a region per Gaussian) where
     ``segment['split']['enabled']``; ``segment['semantic']`` maps regions to part names, ``colours`` (RGB per
-    Gaussian) let strand parts keep only hair darker than the skin (``split.strand_darker``)."""
+    Gaussian) let strand parts keep only hair darker than the skin (``split.strand_darker``), ``opacity`` (0..1) only
+    Gaussians opaque enough to be seen as hair (``split.strand_min_opacity``)."""
     options = clustering_options(dict(segment["dbscan"]))
     result = cluster_channels(world, channels, **options, binding=binding, faces=faces, vertices=vertices)
     channel, cluster = result.channel, result.cluster
@@ -64,5 +71,6 @@ def group_segments(
             set(semantic["strand_parts"]),
             split_settings(split, int(segment["dbscan"]["min_samples"])),
             colours,
+            opacity,
         )
     return Grouping(channel, cluster, result.was_noise.astype(bool), dict(result.eps), options["method"], options["noise"])

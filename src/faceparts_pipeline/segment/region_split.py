@@ -32,6 +32,9 @@ class SplitSettings:
     # given colours: a strand part takes only Gaussians darker than the skin by this share of its luminance
     # (hair is darker than the skin it grows on; None: no colour rule)
     strand_darker: float | None = 0.2
+    # given opacities: a strand part takes only Gaussians at least this opaque (0: all). LAM heads draw ink lines and
+    # the shading round brows and a goatee with faint dark Gaussians that a person does not see as hair
+    strand_min_opacity: float = 0.0
 
 
 def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, hair: str = "hair") -> int | None:
@@ -66,13 +69,15 @@ def split_by_regions(
     strand_parts: set[str],
     settings: SplitSettings,
     colours: np.ndarray | None = None,
+    opacity: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """New ``(channel, cluster)`` per Gaussian: each split part's region becomes one segment of its own.
 
     ``part_of_gaussian`` is the part name each Gaussian's region maps to ('' where none). A part's segment
     is filed under the channel most of its Gaussians come from, with the next free cluster id there;
     dropped noise stays dropped. Given ``colours`` (RGB per Gaussian), strand parts keep only Gaussians
-    darker than the skin (``settings.strand_darker``): a chin's skin in a non-skin channel stays skin.
+    darker than the skin (``settings.strand_darker``): a chin's skin in a non-skin channel stays skin. Given
+    ``opacity`` (0..1 per Gaussian), they keep only those at least ``settings.strand_min_opacity`` opaque.
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
@@ -88,6 +93,8 @@ def split_by_regions(
             take &= channels != skin
         if part in strand_parts and dark is not None:
             take &= dark
+        if part in strand_parts and opacity is not None and settings.strand_min_opacity > 0 and len(opacity) == len(parts):
+            take &= np.asarray(opacity) >= settings.strand_min_opacity
         if take.sum() < settings.min_size:
             continue
         values, counts = np.unique(channels[take], return_counts=True)

@@ -88,6 +88,7 @@ def cluster_segments(
         faces=None if rig is None else rig.faces,
         vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
         colours=gt.rgb_from_dc(gaussians[gt.F_DC].to_numpy()),
+        opacity=gt.opacity_of(gaussians),
     )
     out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
     out["eps"] = out["channel"].map(grouped.eps).astype("float64")

@@ -61,6 +61,7 @@ def sweep_cells(
     training = TrainingConfig(**{**segment["training"], **sweep.get("training", {})})
     truth = ground_truth["part"].astype(str).to_numpy() if ground_truth is not None else None
     colours = gt.rgb_from_dc(point_cloud[gt.F_DC].to_numpy())
+    opacity = gt.opacity_of(point_cloud)
     rows, labels = [], {}
     for k in sweep["k"]:
         model_config = DisentanglerConfig.from_dict({**segment["model"], "k": int(k)})
@@ -68,7 +69,8 @@ def sweep_cells(
         channels = result.model.label(PointInputs.build(xyz, model_config))
         for j, cell in enumerate(cells):
             grouped = group_segments(
-                world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices, colours=colours
+                world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices, colours=colours,
+                opacity=opacity,
             )
             segments = segment_ids(grouped.channel, grouped.cluster)
             row = {
