@@ -258,7 +258,13 @@ def _truth_segments(avatar) -> pd.DataFrame:
     return members
 
 
-def evaluate_benchmark() -> tuple[dict[str, float], float]:
+def _render_save_args() -> dict:
+    """The PNG settings of the catalog's evaluation renders."""
+    catalog = yaml.safe_load((ROOT / "conf" / "base" / "catalog.yml").read_text())
+    return catalog["{avatar}.evaluation_renders"]["dataset"].get("save_args", {})
+
+
+def evaluate_benchmark(folder: Path) -> tuple[dict[str, float], float]:
     """Seconds per frame of each evaluate stage, and the paper protocol's extrapolated minutes."""
     heads = [synthesize_avatar(f"bench_{i:02d}", i, num_gaussians=EVAL_GAUSSIANS, num_timesteps=24, seed=42) for i in (0, 1)]
     settings = resolve_settings({"profile": "paper", "timesteps": EVAL_TIMESTEPS})
@@ -275,15 +281,17 @@ def evaluate_benchmark() -> tuple[dict[str, float], float]:
     frames = render_evaluation_set(plan, data.__getitem__, settings)
     per: dict[str, list[float]] = defaultdict(list)
     images = {}
-    for key in frames:  # the order Kedro saves them in
+    png = ImageDataset(filepath=str(folder / "render.png"), save_args=_render_save_args())
+    # Kedro saves the frames sorted (edits first, each rendering its original on first use); the originals
+    # go first here so that each kind's cost is its own, the total the same
+    for key in sorted(frames, key=lambda k: (not k.startswith("original/"), k)):
         start = time.perf_counter()
         image = frames[key]()
         kind = "render original" if key.startswith("original/") else f"render edit ({key.split('__')[1]})"
         per[kind].append(time.perf_counter() - start)
         start = time.perf_counter()
-        buffer = io.BytesIO()
-        PILImage.fromarray(image).save(buffer, format="PNG")
-        back = np.asarray(PILImage.open(io.BytesIO(buffer.getvalue())).convert("RGB"))
+        png.save(PILImage.fromarray(image))  # as the catalog's evaluation_renders write it ...
+        back = np.asarray(png.load().convert("RGB"))  # ... and read_faces reads it back
         per["PNG write + read"].append(time.perf_counter() - start)
         images[key] = back
     models = FaceModels.load(settings["identity_model"])
@@ -332,7 +340,8 @@ def main() -> None:
     print(f"training epoch float32 / bf16 autocast: {ratio:.2f}x")
     minutes = float("nan")
     if not args.skip_evaluate:
-        per_frame, minutes = evaluate_benchmark()
+        with tempfile.TemporaryDirectory() as tmp:
+            per_frame, minutes = evaluate_benchmark(Path(tmp))
         print(f"{'evaluate, per frame (paper profile)':<36} {'seconds':>8}")
         for name, value in per_frame.items():
             print(f"{name:<36} {value:>8.3f}")
