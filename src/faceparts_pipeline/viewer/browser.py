@@ -68,7 +68,7 @@ def screenshot(page) -> np.ndarray:
     return np.asarray(Image.open(BytesIO(page.screenshot())).convert("RGB"))
 
 
-def open_viewer(page, url: str, timeout_s: float = 60.0) -> None:
+def open_viewer(page, url: str, timeout_s: float = 180.0) -> None:
     """Load the viewer and wait until it is connected, then close viser's "software WebGL" notice."""
     page.goto(url)
     page.get_by_text("Connected", exact=False).first.wait_for(timeout=timeout_s * 1000)
