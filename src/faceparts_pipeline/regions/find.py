@@ -160,7 +160,7 @@ def face_colours(table: pd.DataFrame, num_faces: int, attached: np.ndarray) -> n
     (NaN where none), so hair drawn over a neighbouring face does not colour that face."""
     binding = table[gt.BINDING].to_numpy().astype(np.int64)[attached]
     rgb = np.clip(gt.rgb_from_dc(table[gt.F_DC].to_numpy(np.float64)[attached]), 0, 1)
-    weight = 1.0 / (1.0 + np.exp(-table[gt.OPACITY].to_numpy(np.float64)[attached]))
+    weight = gt.opacity_of(table)[attached]
     total = np.bincount(binding, weight, minlength=num_faces)
     colours = np.stack([np.bincount(binding, weight * rgb[:, c], minlength=num_faces) for c in range(3)], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -236,9 +236,10 @@ def find_regions(
         labels[~has & np.isin(labels, np.unique(own[has].astype(str)))] = "skin"
         labels[has], origin[has] = own[has], ORIGIN_RIG
     through = None
-    if surface.kind == "face" and pieces is not None and lifted is not None and (rules or GrowRules()).lid_min_opacity > 0:
+    rules_used = rules or GrowRules()
+    if surface.kind == "face" and pieces is not None and lifted is not None and rules_used.lid_min_opacity > 0:
         eyes = np.isin(labels, ["left_eye", "right_eye"]) & (origin == ORIGIN_LANDMARKS)
-        through = lid_gaussians(table, placed, surface, pieces, eyes, cams, (rules or GrowRules()).lid_min_opacity)
+        through = lid_gaussians(table, placed, surface, pieces, eyes, cams, rules_used.lid_min_opacity)
     if far is not None:
         far_labels = np.full(len(table), "", dtype=object)
         if far.any():
@@ -246,7 +247,7 @@ def find_regions(
             # hair hangs from the scalp: a far Gaussian of a scalp face stays scalp unless it is down on the body
             far_labels[far & (labels_of(labels, table) == "scalp") & (far_labels != "clothing")] = "scalp"
     brows = None
-    if far is not None and (rules or GrowRules()).brow_by_position > 0:
+    if far is not None and rules_used.brow_by_position > 0:
         brows = brows_by_position(labels_of(labels, table), labels_of(origin, table), by_position, far)
     counts = {name: int((labels == name).sum()) for name in REGIONS if (labels == name).any()}
     log.info(
@@ -291,7 +292,7 @@ def lid_gaussians(
 
     binding = table[gt.BINDING].to_numpy().astype(np.int64)
     main = np.bincount(pieces).argmax()
-    opacity = 1.0 / (1.0 + np.exp(-table[gt.OPACITY].to_numpy(np.float64)))
+    opacity = gt.opacity_of(table)
     ids = np.flatnonzero(eye_faces[binding] & (pieces[binding] != main) & (opacity > min_opacity))
     out = np.zeros(len(table), dtype=bool)
     if not len(ids):

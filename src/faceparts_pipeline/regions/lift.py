@@ -142,7 +142,7 @@ def gaussian_surface(table: pd.DataFrame, frame: HeadFrame) -> Surface:
     points = table[gt.POSITION].to_numpy(np.float64)
     out = points - frame.centre
     out /= np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-12)
-    opacity = 1.0 / (1.0 + np.exp(-table[gt.OPACITY].to_numpy(np.float64)))
+    opacity = gt.opacity_of(table)
     return Surface("gaussian", points, out, frame, occluder=opacity > _OCCLUDER_OPACITY)
 
 

@@ -40,7 +40,7 @@ def gaussian_features(table: pd.DataFrame) -> np.ndarray:
     quat = quat * np.where(quat[:, :1] < 0, -1.0, 1.0)
     scale = np.exp(table[gt.SCALE].to_numpy(dtype=np.float64))
     scale = scale / np.linalg.norm(scale, axis=1, keepdims=True)
-    opacity = 1.0 / (1.0 + np.exp(-table[gt.OPACITY].to_numpy(dtype=np.float64)))
+    opacity = gt.opacity_of(table)
     sh = np.zeros((n, 48))
     sh[:, :3] = table[gt.F_DC].to_numpy(dtype=np.float64)
     rest = gt.rest_columns(gt.sh_degree_of(table))

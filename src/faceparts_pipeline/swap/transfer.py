@@ -96,7 +96,7 @@ def merge_segment(
         removed = pd.Series(tgt_binding[drop]).value_counts()
         tgt, kept = tgt[~drop], ~drop
     else:
-        alpha = 1.0 / (1.0 + np.exp(-tgt.loc[receiving, gt.OPACITY].to_numpy(np.float64)))
+        alpha = gt.opacity_of(tgt.loc[receiving])
         scaled = np.clip(alpha * o, _MIN_OPACITY, 1 - _MIN_OPACITY)
         tgt.loc[receiving, gt.OPACITY] = np.log(scaled / (1 - scaled)).astype(np.float32)
         dimmed = before
