@@ -80,6 +80,17 @@ segment:
     # the brows and the ink hatching of p2-1's jaw with faint dark Gaussians (median opacity 0.15-0.18, the hair's
     # 0.26-0.41) that the ground truth's labeller, going by what the renders show, counts as skin
     strand_min_opacity: 0.15
+    # DEPARTURE (issue 13): the hair segment (the one holding most of the scalp region) is cleaned along the regions.
+    # Over the surface it runs from the hairline down the face's dark lines (LAM's nostrils, lids, jaw ink), and the
+    # hair's light strands and highlights fall in the skin's channels: its Gaussians in `never_in` and those off the
+    # scalp not darker than the skin by `darker` leave it; scalp Gaussians that a view round the head shows by at least
+    # `min_shown` of themselves join it (the skin under the hair and LAM's inner scalp sheet are hidden). Real heads'
+    # hair 0.65 / 0.58 -> 0.73 / 0.74 (nyx / p2-1); darker 0.3-0.5 and min_shown 0.75-0.9 all >= 0.71. false = off
+    hair:
+      enabled: true
+      min_shown: 0.85
+      darker: 0.4
+      never_in: [nose, left_cheek, right_cheek, lips, mustache_zone, beard_zone, left_brow, right_brow, left_eye, right_eye]
   # rig region -> part name; a strand part must look like strands: elongated splats (median longest /
   # second axis >= min_elongation), or a channel that does not carry the skin (real captures' brows are not elongated)
   semantic:

@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
+import pytest
 
 from faceparts_pipeline.segment.catalog import UNNAMED, semantic_name
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.region_split import SplitSettings, looks_like_strands, skin_channel, split_by_regions
+from faceparts_pipeline.segment.grouping import split_settings
+from faceparts_pipeline.segment.region_split import (
+    SplitSettings,
+    hair_by_regions,
+    looks_like_strands,
+    skin_channel,
+    split_by_regions,
+)
 
 STRANDS = {"hair", "left_eyebrow", "right_eyebrow", "beard", "mustache"}
 SETTINGS = SplitSettings(min_size=5)
@@ -109,3 +119,46 @@ def test_a_strand_part_keeps_only_gaussians_opaque_enough_to_be_seen_as_hair():
     assert len(set(lips)) == 1 and lips[0] not in {"1_0", brow[0]}  # the rule is for strand parts only
     everything = split_by_regions(channels, clusters, parts, STRANDS, SETTINGS, colours, opacity)[1]
     assert len(set(everything[40:62])) == 1 and everything[40] != 0  # without it the faint ones join the brow
+
+
+def test_the_hair_drops_face_lines_and_light_skin_and_takes_the_scalps_shown_highlights():
+    # channel 0: skin (forehead, cheeks; scalp skin hidden under the hair; the hair's light highlights on the scalp)
+    # channel 1: the hair segment, run from the hairline down a dark nose line and onto the neck
+    regions = np.array(
+        ["forehead"] * 30 + ["left_cheek"] * 20 + ["scalp"] * 10 + ["scalp"] * 10
+        + ["scalp"] * 40 + ["nose"] * 10 + ["neck"] * 5 + ["neck"] * 5
+    )  # fmt: skip
+    channels = np.array([0] * 70 + [1] * 60)
+    clusters = np.zeros(130, dtype=np.int32)
+    grey = np.array([[0.8] * 3] * 50 + [[0.8] * 3] * 10 + [[0.9] * 3] * 10 + [[0.1] * 3] * 50 + [[0.7] * 3] * 5 + [[0.2] * 3] * 5)
+    shown = np.array([0.9] * 50 + [0.1] * 10 + [0.95] * 10 + [0.8] * 60)
+    settings = SplitSettings(hair=True, hair_min_shown=0.85, hair_darker=0.4)
+    out_channels, out = hair_by_regions(channels, clusters, regions, settings, shown, grey)
+    key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
+    hair = key == "1_0"
+    assert hair[70:110].all() and hair[125:130].all()  # the scalp's hair and the dark hair on the neck stay
+    assert not hair[110:125].any()  # the nose line and the light neck skin leave ...
+    assert len(set(key[110:125])) == 1 and key[110] != "0_0"  # ... for one segment of their own
+    assert hair[60:70].all() and not hair[50:60].any()  # shown highlights join, the hidden scalp skin does not
+    assert set(key[:50]) == {"0_0"}
+    # without views (no shown shares) nothing joins; without colours only the face lines leave
+    _, no_views = hair_by_regions(channels, clusters, regions, settings, None, grey)
+    assert (no_views[60:70] == 0).all() and (channels[60:70] == 0).all()
+    out_channels, no_colours = hair_by_regions(channels, clusters, regions, settings, shown, None)
+    stays = (out_channels == 1) & (no_colours == 0)
+    assert stays[120:125].all() and not stays[110:120].any()
+
+
+@pytest.mark.parametrize(
+    ("hair", "names"),
+    [
+        ({"enabled": True, "min_shown": 1.5}, "split.hair.min_shown"),
+        ({"enabled": True, "darker": 1.0}, "split.hair.darker"),
+        ({"enabled": True, "never_in": "nose"}, "split.hair.never_in"),
+        ({"enabled": True, "shown": 0.8}, "split.hair': unknown"),
+    ],
+)
+def test_bad_hair_settings_name_the_parameter(hair, names):
+    with pytest.raises(ValueError, match=re.escape(names)):
+        split_settings({"hair": hair}, 10)
+    assert split_settings({"hair": {"enabled": True, "darker": None}}, 10).hair_darker is None

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from faceparts_pipeline.segment.cluster import cluster_channels, clustering_options
-from faceparts_pipeline.segment.region_split import SplitSettings, part_names, split_by_regions
+from faceparts_pipeline.segment.region_split import SplitSettings, hair_by_regions, part_names, split_by_regions
 
 
 @dataclass(frozen=True)
@@ -36,9 +36,39 @@ def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
     opaque = split.get("strand_min_opacity", SplitSettings.strand_min_opacity)
     if isinstance(opaque, bool) or not isinstance(opaque, int | float) or not 0 <= opaque < 1:
         raise ValueError(f"segment parameter 'split.strand_min_opacity': expected a share in [0, 1), found {opaque!r}")
+    hair = dict(split.get("hair") or {})
+    unknown = set(hair) - {"enabled", "min_shown", "darker", "never_in"}
+    if unknown:
+        raise ValueError(
+            f"segment parameter 'split.hair': unknown key(s) {sorted(unknown)}; expected enabled, min_shown, darker, never_in"
+        )
+    shown = hair.get("min_shown", SplitSettings.hair_min_shown)
+    if isinstance(shown, bool) or not isinstance(shown, int | float) or not 0 <= shown <= 1:
+        raise ValueError(f"segment parameter 'split.hair.min_shown': expected a share in [0, 1], found {shown!r}")
+    hair_darker = hair.get("darker", SplitSettings.hair_darker)
+    if hair_darker is not None and (
+        isinstance(hair_darker, bool) or not isinstance(hair_darker, int | float) or not 0 <= hair_darker < 1
+    ):
+        raise ValueError(f"segment parameter 'split.hair.darker': expected null or a share in [0, 1), found {hair_darker!r}")
+    never_in = hair.get("never_in", SplitSettings.hair_never_in)
+    if isinstance(never_in, str) or not all(isinstance(r, str) for r in never_in):
+        raise ValueError(f"segment parameter 'split.hair.never_in': expected a list of region names, found {never_in!r}")
     return SplitSettings(
-        tuple(split.get("parts", SplitSettings.parts)), min_size, None if darker is None else float(darker), float(opaque)
+        tuple(split.get("parts", SplitSettings.parts)),
+        min_size,
+        None if darker is None else float(darker),
+        float(opaque),
+        hair=bool(hair.get("enabled", False)),
+        hair_min_shown=float(shown),
+        hair_darker=None if hair_darker is None else float(hair_darker),
+        hair_never_in=tuple(never_in),
     )
+
+
+def needs_views(segment: Mapping[str, Any]) -> bool:
+    """Whether grouping with these segment parameters needs ``shown`` (the hair rule, strands judged as seen)."""
+    split = segment.get("split") or {}
+    return bool(split.get("enabled")) and (bool((split.get("hair") or {}).get("enabled")) or split.get("strand_seen") is True)
 
 
 def group_segments(
@@ -51,11 +81,13 @@ def group_segments(
     vertices: np.ndarray | None = None,
     colours: np.ndarray | None = None,
     opacity: np.ndarray | None = None,
+    shown: np.ndarray | None = None,
 ) -> Grouping:
     """Cluster as ``segment['dbscan']`` says, then split along ``regions`` (a region per Gaussian) where
     ``segment['split']['enabled']``; ``segment['semantic']`` maps regions to part names, ``colours`` (RGB per
     Gaussian) let strand parts keep only hair darker than the skin (``split.strand_darker``), ``opacity`` (0..1) only
-    Gaussians opaque enough to be seen as hair (``split.strand_min_opacity``)."""
+    Gaussians opaque enough to be seen as hair (``split.strand_min_opacity``); ``shown`` (the largest share of each
+    Gaussian a view round the head shows) lets the hair rule (``split.hair``) take the scalp's outside."""
     options = clustering_options(dict(segment["dbscan"]))
     result = cluster_channels(world, channels, **options, binding=binding, faces=faces, vertices=vertices)
     channel, cluster = result.channel, result.cluster
@@ -64,13 +96,21 @@ def group_segments(
         if regions is None:
             raise ValueError("segment parameter 'split.enabled': the split needs the avatar's regions (none given)")
         semantic = segment["semantic"]
+        settings = split_settings(split, int(segment["dbscan"]["min_samples"]))
+        seen = split.get("strand_seen", False)
+        if not isinstance(seen, bool):
+            raise ValueError(f"segment parameter 'split.strand_seen': expected true or false, found {seen!r}")
+        if seen and opacity is not None and shown is not None:
+            opacity = np.asarray(opacity) * np.asarray(shown)  # how opaque each Gaussian looks where it is seen best
         channel, cluster = split_by_regions(
             channel,
             cluster,
             part_names(regions, semantic["regions"]),
             set(semantic["strand_parts"]),
-            split_settings(split, int(segment["dbscan"]["min_samples"])),
+            settings,
             colours,
             opacity,
         )
+        if settings.hair:
+            channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours)
     return Grouping(channel, cluster, result.was_noise.astype(bool), dict(result.eps), options["method"], options["noise"])

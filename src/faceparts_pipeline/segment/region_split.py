@@ -35,6 +35,14 @@ class SplitSettings:
     # given opacities: a strand part takes only Gaussians at least this opaque (0: all). LAM heads draw ink lines and
     # the shading round brows and a goatee with faint dark Gaussians that a person does not see as hair
     strand_min_opacity: float = 0.0
+    # the hair rule (:func:`hair_by_regions`); False: the hair segment is what clustering made of it
+    hair: bool = False
+    hair_min_shown: float = 0.85  # a scalp Gaussian joins the hair when some view shows at least this share of it
+    hair_darker: float | None = 0.4  # off the scalp, the hair keeps only Gaussians darker than the skin by this share
+    hair_never_in: tuple[str, ...] = (
+        "nose", "left_cheek", "right_cheek", "lips", "mustache_zone", "beard_zone",
+        "left_brow", "right_brow", "left_eye", "right_eye",
+    )  # fmt: skip
 
 
 def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, hair: str = "hair") -> int | None:
@@ -119,3 +127,53 @@ def part_names(regions: np.ndarray | None, region_names: dict[str, str]) -> np.n
     if regions is None:
         return np.empty(0, dtype=object)
     return np.array([region_names.get(str(r), "") for r in regions], dtype=object)
+
+
+def hair_by_regions(
+    channels: np.ndarray,
+    clusters: np.ndarray,
+    regions: np.ndarray,
+    settings: SplitSettings,
+    shown: np.ndarray | None = None,
+    colours: np.ndarray | None = None,
+    scalp: str = "scalp",
+) -> tuple[np.ndarray, np.ndarray]:
+    """New ``(channel, cluster)``: the hair segment cleaned along the face regions (a departure from the paper).
+
+    The hair segment is the one holding most of the scalp region's Gaussians. Clustering over the surface lets
+    it run from the hairline down dark lines of the face (LAM draws nostrils, lids and jaw lines with dark
+    Gaussians) and leaves the hair's light strands and highlights in the skin's channels. So: its Gaussians in
+    the face's own regions (``settings.hair_never_in``), and those off the scalp that are not darker than the
+    skin by ``settings.hair_darker``, leave it for one segment of their own; every scalp Gaussian that some
+    view shows (``shown`` >= ``settings.hair_min_shown``: on the outside, not the skin under the hair) joins it.
+    """
+    channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
+    regions = np.asarray(regions).astype(str)
+    on_scalp = (regions == scalp) & (clusters != NOISE)
+    if len(regions) != len(channels) or not on_scalp.any():
+        return channels.copy(), clusters.copy()
+    keys = channels.astype(np.int64) * 100_000 + clusters
+    ids, counts = np.unique(keys[on_scalp], return_counts=True)
+    hair_key = int(ids[np.argmax(counts)])
+    hair = keys == hair_key
+    hair_channel, hair_cluster = hair_key // 100_000, hair_key % 100_000
+    leave = hair & np.isin(regions, list(settings.hair_never_in))
+    if colours is not None and settings.hair_darker is not None and len(colours) == len(regions):
+        skin_regions = ("forehead", "left_cheek", "right_cheek", "nose", "neck")
+        luminance = np.asarray(colours, dtype=np.float64).mean(axis=1)
+        reference = np.isin(regions, skin_regions)
+        if reference.any():
+            light = luminance >= (1.0 - settings.hair_darker) * float(np.median(luminance[reference]))
+            leave |= hair & (regions != scalp) & light
+    out_channels, out_clusters = channels.copy(), clusters.copy()
+    if leave.any():
+        out_clusters[leave] = int(clusters[channels == hair_channel].max()) + 1
+    join = np.zeros(len(regions), dtype=bool)
+    if shown is not None and len(shown) == len(regions):
+        join = on_scalp & ~hair & (np.asarray(shown) >= settings.hair_min_shown)
+        out_channels[join], out_clusters[join] = hair_channel, hair_cluster
+    log.info(
+        "hair (c%d_s%d): %d Gaussians on the face or lighter than the skin leave it, %d shown scalp Gaussians join it",
+        hair_channel, hair_cluster, int(leave.sum()), int(join.sum()),
+    )  # fmt: skip
+    return out_channels, out_clusters
