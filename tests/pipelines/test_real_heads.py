@@ -78,3 +78,27 @@ def test_real_heads_are_segmented_named_transplanted_and_evaluated(real_heads, r
     assert missed < 0.1, f"{missed:.0%} of the evaluation frames had no face"
     renders = list((project / "data" / "07_model_output" / "evaluation" / "renders").rglob("*.png"))
     assert renders and all(_shows_a_head(p, 0.2) for p in renders[:6])
+
+
+# measured with the conf's defaults (README, Segmentation): what the real heads reach and must keep reaching
+BAR = 0.7
+REACHED = {
+    "lam_nyx": ("hair", "left_eye", "right_eye", "lips"),
+    "lam_p2-1": ("hair", "left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips"),
+}
+
+
+def test_real_heads_segment_with_the_confs_defaults_reach_the_bar(real_heads, run_pipeline):
+    """The segment pipeline with conf/base's segment and regions parameters as they are (not the tiny ones), scored
+    against the hand-made ground truth: the parts the defaults isolate stay >= 0.7 best-match IoU. (nyx's brows,
+    0.58 / 0.70, and p2-1's goatee, 0.30, do not reach it yet: README, Real heads.)"""
+    project = real_heads
+    local = project / "conf" / "local"
+    (local / "parameters_segment.yml").unlink()  # conf/base's segment block, whole
+    regions = yaml.safe_load((project / "conf" / "base" / "parameters_regions.yml").read_text())["regions"]
+    (local / "parameters_regions.yml").write_text(yaml.safe_dump({"regions": {**regions, "picture_size": 96}}))
+    run_pipeline("segment")
+    for head, parts in REACHED.items():
+        scores = json.loads((project / "data" / "08_reporting" / head / "segmentation_scores.json").read_text())
+        short = {p: round(scores["best_iou"][p], 3) for p in parts if scores["best_iou"][p] < BAR}
+        assert not short, f"{head}: below {BAR}: {short} (all: {scores['best_iou']})"
