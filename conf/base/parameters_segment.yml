@@ -80,9 +80,11 @@ segment:
     # the brows and the ink hatching of p2-1's jaw with faint dark Gaussians (median opacity 0.15-0.18, the hair's
     # 0.26-0.41) that the ground truth's labeller, going by what the renders show, counts as skin
     strand_min_opacity: 0.15
-    # DEPARTURE (issue 13): ... judged as seen: opacity x the largest share of the Gaussian a view round the head shows
-    # (render/visibility.py), as the labeller saw them. The shading under p2-1's brows is half hidden by the brow itself:
-    # p2-1's brows 0.68 / 0.65 -> 0.76 / 0.72, nyx's 0.59 / 0.69 -> 0.58 / 0.70; demo heads unchanged. false = raw opacity
+    # DEPARTURE (issue 13): ... judged as seen: a round splat counts opacity x the largest share of it a view round the
+    # head shows (render/visibility.py), as the labeller saw it; a strand splat (elongation >= semantic.min_elongation)
+    # its own opacity, since in a volumetric brow or beard the outer strands hide the inner ones (without that
+    # exception demo_00's brows fell to 0.64, its beard to 0.53). The shading under p2-1's brows is half hidden by the
+    # brow: p2-1's brows 0.68 / 0.65 -> 0.73 / 0.72, nyx's 0.59 / 0.69 -> 0.57 / 0.67. false = raw opacity
     strand_seen: true
     # DEPARTURE (issue 13): the hair segment (the one holding most of the scalp region) is cleaned along the regions.
     # Over the surface it runs from the hairline down the face's dark lines (LAM's nostrils, lids, jaw ink), and the

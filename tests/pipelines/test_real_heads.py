@@ -91,7 +91,7 @@ REACHED = {
 def test_real_heads_segment_with_the_confs_defaults_reach_the_bar(real_heads, run_pipeline):
     """The segment pipeline with conf/base's segment and regions parameters as they are (not the tiny ones), scored
     against the hand-made ground truth: the parts the defaults isolate stay >= 0.7 best-match IoU. (nyx's brows,
-    0.58 / 0.70, and p2-1's goatee, 0.30, do not reach it yet: README, Real heads.)"""
+    0.57 / 0.67, and p2-1's goatee, 0.30, do not reach it yet: README, Real heads.)"""
     project = real_heads
     local = project / "conf" / "local"
     (local / "parameters_segment.yml").unlink()  # conf/base's segment block, whole

@@ -9,7 +9,7 @@ import pytest
 
 from faceparts_pipeline.segment.catalog import UNNAMED, semantic_name
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.grouping import group_segments, split_settings
+from faceparts_pipeline.segment.grouping import group_segments, seen_opacity, split_settings
 from faceparts_pipeline.segment.region_split import (
     SplitSettings,
     hair_by_regions,
@@ -164,26 +164,35 @@ def test_bad_hair_settings_name_the_parameter(hair, names):
     assert split_settings({"hair": {"enabled": True, "darker": None}}, 10).hair_darker is None
 
 
-def test_strands_judged_as_seen_leave_the_half_hidden_shading_under_a_brow():
-    """``split.strand_seen``: the strand opacity bar is met by opacity x the share a view shows, through group_segments."""
+def test_strands_judged_as_seen_leave_the_half_hidden_shading_under_a_brow_and_keep_hidden_strands():
+    """``split.strand_seen``: a round splat meets the strand opacity bar by opacity x the share a view shows, a strand
+    splat by its own opacity (inner strands of a volumetric brow are hidden by outer ones), through group_segments."""
     rng = np.random.default_rng(0)
-    world = np.concatenate([rng.normal(0, 0.002, (30, 3)), rng.normal([0.1, 0, 0], 0.002, (40, 3))])
-    channels = np.array([0] * 30 + [1] * 40)  # skin, then a brow and the shading under it in the hair's channel
-    regions = np.array(["forehead"] * 30 + ["left_brow"] * 40)
-    colours = np.array([[0.8] * 3] * 30 + [[0.1] * 3] * 40)
-    opacity = np.array([0.9] * 30 + [0.5] * 20 + [0.3] * 20)
-    shown = np.array([1.0] * 30 + [0.9] * 20 + [0.3] * 20)  # the shading: 0.3 x 0.3 = 0.09 as seen
+    world = np.concatenate([rng.normal(0, 0.002, (30, 3)), rng.normal([0.1, 0, 0], 0.002, (50, 3))])
+    channels = np.array([0] * 30 + [1] * 50)  # skin; then a brow, the shading under it, hidden strands, in one channel
+    regions = np.array(["forehead"] * 30 + ["left_brow"] * 50)
+    colours = np.array([[0.8] * 3] * 30 + [[0.1] * 3] * 50)
+    opacity = np.array([0.9] * 30 + [0.5] * 20 + [0.3] * 20 + [0.9] * 10)
+    shown = np.array([1.0] * 30 + [0.9] * 20 + [0.3] * 20 + [0.05] * 10)  # the shading: 0.3 x 0.3 = 0.09 as seen
+    elongation = np.array([1.2] * 70 + [8.0] * 10)  # the last ten: strands under the brow's outer ones
     segment = {
         "dbscan": {"method": "dbscan", "eps": 0.02, "min_samples": 3, "whole_pieces": False},
         "split": {"enabled": True, "parts": ["left_eyebrow"], "strand_min_opacity": 0.15, "strand_seen": True},
-        "semantic": {"regions": {"forehead": "skin", "left_brow": "left_eyebrow"}, "strand_parts": ["left_eyebrow"]},
+        "semantic": {
+            "regions": {"forehead": "skin", "left_brow": "left_eyebrow"},
+            "strand_parts": ["left_eyebrow"],
+            "min_elongation": 2.0,
+        },
     }
-    seen = group_segments(world, channels, segment, regions, colours=colours, opacity=opacity, shown=shown)
+    args = {"colours": colours, "opacity": opacity, "shown": shown, "elongation": elongation}
+    seen = group_segments(world, channels, segment, regions, **args)
     brow = seen.cluster[30:50]
-    assert len(set(brow)) == 1 and set(seen.cluster[50:]).isdisjoint(brow)  # the shading stays out of the brow
+    assert len(set(brow)) == 1 and set(seen.cluster[50:70]).isdisjoint(brow)  # the shading stays out of the brow
+    assert set(seen.cluster[70:]) == set(brow)  # hidden strands are brow all the same
+    assert not (seen_opacity(opacity, shown) >= 0.15)[70:].any()  # (they would not be, judged as seen)
     segment["split"]["strand_seen"] = False
-    raw = group_segments(world, channels, segment, regions, colours=colours, opacity=opacity, shown=shown)
+    raw = group_segments(world, channels, segment, regions, **args)
     assert len(set(raw.cluster[30:])) == 1  # by raw opacity (0.3 >= 0.15) the shading is brow too
     segment["split"]["strand_seen"] = "yes"
     with pytest.raises(ValueError, match="split.strand_seen"):
-        group_segments(world, channels, segment, regions, colours=colours, opacity=opacity, shown=shown)
+        group_segments(world, channels, segment, regions, **args)

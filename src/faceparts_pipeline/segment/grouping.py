@@ -65,6 +65,18 @@ def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
     )
 
 
+def seen_opacity(
+    opacity: np.ndarray, shown: np.ndarray, elongation: np.ndarray | None = None, min_elongation: float = 2.0
+) -> np.ndarray:
+    """How opaque each Gaussian looks where a view shows it best: opacity x shown share. A strand splat (elongated at
+    least ``min_elongation``) keeps its own opacity: in a volumetric beard or brow the outer strands hide the inner ones,
+    which are hair all the same; a round splat is a patch of painted colour, and counts as much as it shows."""
+    looks = np.asarray(opacity, dtype=np.float64) * np.asarray(shown, dtype=np.float64)
+    if elongation is None:
+        return looks
+    return np.where(np.asarray(elongation) >= min_elongation, np.asarray(opacity, dtype=np.float64), looks)
+
+
 def needs_views(segment: Mapping[str, Any]) -> bool:
     """Whether grouping with these segment parameters needs ``shown`` (the hair rule, strands judged as seen)."""
     split = segment.get("split") or {}
@@ -82,6 +94,7 @@ def group_segments(
     colours: np.ndarray | None = None,
     opacity: np.ndarray | None = None,
     shown: np.ndarray | None = None,
+    elongation: np.ndarray | None = None,
 ) -> Grouping:
     """Cluster as ``segment['dbscan']`` says, then split along ``regions`` (a region per Gaussian) where
     ``segment['split']['enabled']``; ``segment['semantic']`` maps regions to part names, ``colours`` (RGB per
@@ -101,7 +114,7 @@ def group_segments(
         if not isinstance(seen, bool):
             raise ValueError(f"segment parameter 'split.strand_seen': expected true or false, found {seen!r}")
         if seen and opacity is not None and shown is not None:
-            opacity = np.asarray(opacity) * np.asarray(shown)  # how opaque each Gaussian looks where it is seen best
+            opacity = seen_opacity(opacity, shown, elongation, float(semantic.get("min_elongation", 2.0)))
         channel, cluster = split_by_regions(
             channel,
             cluster,

@@ -15,7 +15,7 @@ from faceparts_pipeline.render.framing import cameras_from_params
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
 from faceparts_pipeline.render.visibility import avatar_shown_share
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.segment.catalog import build_catalog
+from faceparts_pipeline.segment.catalog import build_catalog, elongation
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS
@@ -91,6 +91,7 @@ def cluster_segments(
         colours=gt.rgb_from_dc(gaussians[gt.F_DC].to_numpy()),
         opacity=gt.opacity_of(gaussians),
         shown=avatar_shown_share(gaussians, rig) if needs_views(params) else None,
+        elongation=elongation(gaussians),
     )
     out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
     out["eps"] = out["channel"].map(grouped.eps).astype("float64")

@@ -23,6 +23,7 @@ from faceparts_pipeline.render.framing import cameras_from_params  # noqa: E402
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
 from faceparts_pipeline.render.visibility import avatar_shown_share  # noqa: E402
 from faceparts_pipeline.rig import Rig  # noqa: E402
+from faceparts_pipeline.segment.catalog import elongation  # noqa: E402
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS  # noqa: E402
 from faceparts_pipeline.segment.grouping import group_segments, needs_views  # noqa: E402
 from faceparts_pipeline.segment.inputs import regions_of_gaussians  # noqa: E402
@@ -63,6 +64,7 @@ def sweep_cells(
     truth = ground_truth["part"].astype(str).to_numpy() if ground_truth is not None else None
     colours = gt.rgb_from_dc(point_cloud[gt.F_DC].to_numpy())
     opacity = gt.opacity_of(point_cloud)
+    splat_elongation = elongation(point_cloud)
     # the views the hair rule looks from, once per avatar
     shown = avatar_shown_share(point_cloud, rig) if any(c.split and needs_views(c.segment) for c in cells) else None
     rows, labels = [], {}
@@ -73,7 +75,7 @@ def sweep_cells(
         for j, cell in enumerate(cells):
             grouped = group_segments(
                 world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices, colours=colours,
-                opacity=opacity, shown=shown,
+                opacity=opacity, shown=shown, elongation=splat_elongation,
             )
             segments = segment_ids(grouped.channel, grouped.cluster)
             row = {
