@@ -21,7 +21,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import numba
 import numpy as np
 import pandas as pd
 import pyarrow as pa
@@ -41,8 +40,9 @@ from faceparts_pipeline.lam import read_lam
 from faceparts_pipeline.render import Camera, look_at, render, splats_from_table
 from faceparts_pipeline.render.pictures import PART_COLOURS, contact_sheet, label_colours
 from faceparts_pipeline.render.projection import project
-from faceparts_pipeline.render.rasterize import MAX_ALPHA, MIN_ALPHA, MIN_TRANSMITTANCE, TILE, bin_gaussians
+from faceparts_pipeline.render.rasterize import MAX_ALPHA, TILE, bin_gaussians
 from faceparts_pipeline.render.splats import Splats
+from faceparts_pipeline.render.visibility import composite_votes
 
 HERE = Path(__file__).resolve().parent
 PROJECT = HERE.parents[1]
@@ -102,53 +102,6 @@ def view_camera(spec: dict, centre: np.ndarray) -> Camera:
     return Camera(size, size, focal, focal, size / 2.0, size / 2.0, look_at(eye, target, up))
 
 
-@numba.njit(cache=True)
-def _composite_votes(
-    offsets, ids, xy, conic, radius, opacity, width, height, tile, inside, rule_ok, polygon_label, default, n_labels
-):
-    """Front-to-back compositing as the renderer does it; each Gaussian's weight (alpha x transmittance) at a pixel
-    goes to the label that pixel gives it: its last polygon whose colour rule it meets, else ``default``."""
-    votes = np.zeros((xy.shape[0], n_labels))
-    tiles_x = (width + tile - 1) // tile
-    tiles_y = (height + tile - 1) // tile
-    trans = np.ones((tile, tile))
-    for t in range(tiles_x * tiles_y):
-        x0, y0 = (t % tiles_x) * tile, (t // tiles_x) * tile
-        x1, y1 = min(x0 + tile, width), min(y0 + tile, height)
-        trans[:, :] = 1.0
-        live = (x1 - x0) * (y1 - y0)
-        for k in range(offsets[t], offsets[t + 1]):
-            if live == 0:
-                break
-            g = ids[k]
-            gx, gy, r = xy[g, 0], xy[g, 1], radius[g]
-            for py in range(max(y0, int(gy - r)), min(y1, int(gy + r) + 1)):
-                dy = py + 0.5 - gy
-                for px in range(max(x0, int(gx - r)), min(x1, int(gx + r) + 1)):
-                    tr = trans[py - y0, px - x0]
-                    if tr < MIN_TRANSMITTANCE:
-                        continue
-                    dx = px + 0.5 - gx
-                    power = -0.5 * (conic[g, 0] * dx * dx + conic[g, 2] * dy * dy) - conic[g, 1] * dx * dy
-                    if power > 0.0:
-                        continue
-                    alpha = min(MAX_ALPHA, opacity[g] * np.exp(power))
-                    if alpha < MIN_ALPHA:
-                        continue
-                    label = default
-                    for j in range(inside.shape[0] - 1, -1, -1):
-                        if inside[j, py, px] and rule_ok[g, j]:
-                            label = polygon_label[j]
-                            break
-                    if label >= 0:
-                        votes[g, label] += alpha * tr
-                    tr *= 1.0 - alpha
-                    trans[py - y0, px - x0] = tr
-                    if tr < MIN_TRANSMITTANCE:
-                        live -= 1
-    return votes
-
-
 def view_votes(head: Head, view: dict, colour: dict[str, np.ndarray], labels: tuple[str, ...]) -> np.ndarray:
     """Votes ``(N, len(labels))`` of one view: the share of each Gaussian the image shows inside each label's polygons."""
     source = view["source"]
@@ -183,7 +136,7 @@ def view_votes(head: Head, view: dict, colour: dict[str, np.ndarray], labels: tu
     conic = p.conic.numpy().astype(np.float64)
     offsets, ids = bin_gaussians(xy.astype(np.float32), radius.astype(np.float32), order, camera.width, camera.height, TILE)
     votes = np.zeros((len(head.rgb), len(labels)))
-    shown = _composite_votes(
+    shown = composite_votes(
         offsets,
         ids,
         xy,

@@ -5,7 +5,8 @@ back as :mod:`faceparts_pipeline.render.rasterize` composites); summed over the 
 whole footprint (opacity x 2 pi / sqrt(det conic), the integral of its alpha) that is the share of it the
 view shows: about 1 for a splat on the outside, about 0 for one hidden behind others. Hand-written for the
 same reason as the rasteriser (no CPU library composites Gaussians), with per-Gaussian sums instead of
-per-pixel colours; tiles run one after another because they add into the same per-Gaussian sums.
+per-pixel colours; tiles run one after another because they add into the same per-Gaussian sums. The ground
+truth of the real heads is voted with the same kernel, per polygon label.
 """
 
 from __future__ import annotations
@@ -26,9 +27,15 @@ from faceparts_pipeline.rig import Rig
 
 
 @numba.njit(cache=True)
-def _shown_weights(offsets, ids, xy, conic, radius, opacity, width, height, tile):
-    """Each screen Gaussian's summed weight (alpha x transmittance) over the image."""
-    weights = np.zeros(xy.shape[0])
+def composite_votes(
+    offsets, ids, xy, conic, radius, opacity, width, height, tile, inside, rule_ok, polygon_label, default, n_labels
+):
+    """``(N, n_labels)``: each screen Gaussian's weights (alpha x transmittance), composited front to back as the
+    renderer does, summed per label: at each pixel the weight goes to the label of the last of the ``inside`` masks
+    (polygons, ``(P, H, W)``) holding that pixel whose rule the Gaussian meets (``rule_ok``, ``(N, P)``), else to
+    ``default``. With no masks, one label: each Gaussian's summed weight over the image. The ground-truth script
+    (``ground_truth/real_heads``) labels with polygons; :func:`shown_share` sums with none."""
+    votes = np.zeros((xy.shape[0], n_labels))
     tiles_x = (width + tile - 1) // tile
     tiles_y = (height + tile - 1) // tile
     trans = np.ones((tile, tile))
@@ -55,12 +62,18 @@ def _shown_weights(offsets, ids, xy, conic, radius, opacity, width, height, tile
                     alpha = min(MAX_ALPHA, opacity[g] * np.exp(power))
                     if alpha < MIN_ALPHA:
                         continue
-                    weights[g] += alpha * tr
+                    label = default
+                    for j in range(inside.shape[0] - 1, -1, -1):
+                        if inside[j, py, px] and rule_ok[g, j]:
+                            label = polygon_label[j]
+                            break
+                    if label >= 0:
+                        votes[g, label] += alpha * tr
                     tr *= 1.0 - alpha
                     trans[py - y0, px - x0] = tr
                     if tr < MIN_TRANSMITTANCE:
                         live -= 1
-    return weights
+    return votes
 
 
 def shown_share(splats: Splats, camera: Camera) -> np.ndarray:
@@ -74,8 +87,11 @@ def shown_share(splats: Splats, camera: Camera) -> np.ndarray:
     offsets, ids = bin_gaussians(xy, radius, order, camera.width, camera.height, TILE)
     conic = screen.conic.astype(np.float64)
     opacity = screen.opacity.astype(np.float64)
-    weights = _shown_weights(offsets, ids, xy.astype(np.float64), conic, radius.astype(np.float64), opacity,
-                             camera.width, camera.height, TILE)  # fmt: skip
+    no_masks = np.zeros((0, camera.height, camera.width), dtype=np.bool_)
+    weights = composite_votes(
+        offsets, ids, xy.astype(np.float64), conic, radius.astype(np.float64), opacity, camera.width, camera.height,
+        TILE, no_masks, np.zeros((len(opacity), 0), dtype=np.bool_), np.zeros(0, dtype=np.int64), 0, 1,
+    )[:, 0]  # fmt: skip
     det = conic[:, 0] * conic[:, 2] - conic[:, 1] ** 2
     footprint = np.minimum(opacity, MAX_ALPHA) * 2.0 * np.pi / np.sqrt(np.maximum(det, 1e-12))
     out[screen.index] = np.clip(weights / np.maximum(footprint, 1e-12), 0.0, 1.0)
