@@ -49,6 +49,8 @@ def composite_votes(
                 break
             g = ids[k]
             gx, gy, r = xy[g, 0], xy[g, 1], radius[g]
+            # as the rasteriser: below this exponent opacity * exp(power) < MIN_ALPHA, so skip the exp (same pixels)
+            cut = np.log(MIN_ALPHA / opacity[g]) - 1e-4 if opacity[g] >= MIN_ALPHA else 1.0
             for py in range(max(y0, int(gy - r)), min(y1, int(gy + r) + 1)):
                 dy = py + 0.5 - gy
                 for px in range(max(x0, int(gx - r)), min(x1, int(gx + r) + 1)):
@@ -57,7 +59,7 @@ def composite_votes(
                         continue
                     dx = px + 0.5 - gx
                     power = -0.5 * (conic[g, 0] * dx * dx + conic[g, 2] * dy * dy) - conic[g, 1] * dx * dy
-                    if power > 0.0:
+                    if power > 0.0 or power < cut:
                         continue
                     alpha = min(MAX_ALPHA, opacity[g] * np.exp(power))
                     if alpha < MIN_ALPHA:
