@@ -152,11 +152,9 @@ def hair_by_regions(
     on_scalp = (regions == scalp) & (clusters != NOISE)
     if len(regions) != len(channels) or not on_scalp.any():
         return channels.copy(), clusters.copy()
-    keys = channels.astype(np.int64) * 100_000 + clusters
-    ids, counts = np.unique(keys[on_scalp], return_counts=True)
-    hair_key = int(ids[np.argmax(counts)])
-    hair = keys == hair_key
-    hair_channel, hair_cluster = hair_key // 100_000, hair_key % 100_000
+    pairs, counts = np.unique(np.stack([channels[on_scalp], clusters[on_scalp]], axis=1), axis=0, return_counts=True)
+    hair_channel, hair_cluster = (int(v) for v in pairs[np.argmax(counts)])
+    hair = (channels == hair_channel) & (clusters == hair_cluster)
     leave = hair & np.isin(regions, list(settings.hair_never_in))
     if colours is not None and settings.hair_darker is not None and len(colours) == len(regions):
         skin_regions = ("forehead", "left_cheek", "right_cheek", "nose", "neck")

@@ -66,7 +66,7 @@ def sweep_cells(
     opacity = gt.opacity_of(point_cloud)
     splat_elongation = elongation(point_cloud)
     # the views the hair rule looks from, once per avatar
-    shown = avatar_shown_share(point_cloud, rig) if any(c.split and needs_views(c.segment) for c in cells) else None
+    shown = avatar_shown_share(point_cloud, rig) if any(needs_views(c.segment) for c in cells) else None
     rows, labels = [], {}
     for k in sweep["k"]:
         model_config = DisentanglerConfig.from_dict({**segment["model"], "k": int(k)})
