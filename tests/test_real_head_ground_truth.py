@@ -12,11 +12,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
+from faceparts_pipeline.render.splats import Splats
 
 ROOT = Path(__file__).resolve().parents[1]
 GROUND_TRUTH = ROOT / "ground_truth" / "real_heads"
@@ -152,3 +154,51 @@ def test_rerunning_the_script_reproduces_the_tables(tmp_path: Path) -> None:
         again = pd.read_parquet(tmp_path / f"{head}.parquet")
         pd.testing.assert_frame_equal(again, _table(head))
         np.testing.assert_array_equal(labels[head], _table(head)["part"].to_numpy())
+
+
+def _two_splat_head(script):
+    """Two opaque grey splats side by side, 2 cm apart, facing a camera at yaw 0: a head small enough to check by hand."""
+    means = torch.tensor([[-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]])
+    splats = Splats(
+        means,
+        torch.tensor([[1.0, 0.0, 0.0, 0.0]] * 2),
+        torch.full((2, 3), 0.002),
+        torch.full((2,), 0.9),
+        torch.zeros((2, 1, 3)),
+    )
+    vertices = np.array([[-0.05, -0.05, -0.05], [0.05, 0.05, 0.05]])
+    return script.Head("tiny", splats, np.full((2, 3), 0.5), np.zeros((0, 3), np.int64), vertices)
+
+
+def test_a_close_up_defaulting_to_ignore_votes_only_inside_its_polygons() -> None:
+    script = _script()
+    head = _two_splat_head(script)
+    labels = (*script.PARTS, script.KEEP)
+    camera = {"yaw": 0, "pitch": 0, "distance": 0.2, "fov": 30, "size": 128}
+    left_half = {"label": "left_eyebrow", "points": [[0, 0], [64, 0], [64, 128], [0, 128]]}  # image left = the -x splat
+    votes = {}
+    for default in (None, "ignore"):
+        view = {"camera": camera, "level": "fine", "default": default, "polygons": [left_half], "source": "v.json"}
+        votes[default] = script.view_votes(head, view, script.colour_features(head.rgb), labels)
+    brow, keep = labels.index("left_eyebrow"), labels.index(script.KEEP)
+    for default in (None, "ignore"):
+        assert votes[default][0, brow] > 0.9, "the splat inside the polygon votes for its label, shown whole"
+    assert votes[None][1, keep] > 0.9, "a plain close-up's outside votes 'keep the coarse label'"
+    assert votes["ignore"][1].sum() == 0.0, "an ignore close-up has no say outside its polygons"
+    view = {"camera": camera, "level": "fine", "default": "brow", "polygons": [], "source": "v.json"}
+    with pytest.raises(AvatarInputError, match=r"v\.json.*'default'.*'ignore'"):
+        script.view_votes(head, view, script.colour_features(head.rgb), labels)
+
+
+def test_the_removal_sheet_renders_the_head_without_each_part() -> None:
+    script = _script()
+    head = _two_splat_head(script)
+    views = {"v": {"camera": {"yaw": 0, "pitch": 0, "distance": 0.2, "fov": 30}, "level": "fine"}}
+    labels = np.array(["left_eyebrow", "skin"])
+    camera = script.view_camera({**views["v"]["camera"], "size": 64}, head.centre)
+    whole = script.render(head.splats, camera, backend="cpu").rgb
+    without = script.render(head.splats.subset(np.array([1])), camera, backend="cpu").rgb
+    assert whole[:, :32].min() < without[:, :32].min() - 0.2, "the brow splat is gone from the image's left half"
+    np.testing.assert_allclose(whole[:, 40:], without[:, 40:], atol=1e-3)  # the skin splat stays
+    sheet = script.removal_sheet(head, labels, views, ["v"], size=64)
+    assert sheet.height > 4 * 64, "a row each: the render, without brows, without eyes, without lips/beard/mustache"

@@ -84,7 +84,8 @@ segment:
     # head shows (render/visibility.py), as the labeller saw it; a strand splat (elongation >= semantic.min_elongation)
     # its own opacity, since in a volumetric brow or beard the outer strands hide the inner ones (without that
     # exception demo_00's brows fell to 0.64, its beard to 0.53). The shading under p2-1's brows is half hidden by the
-    # brow: p2-1's brows 0.68 / 0.65 -> 0.73 / 0.72, nyx's 0.59 / 0.69 -> 0.57 / 0.67. false = raw opacity
+    # brow: p2-1's brows 0.68 / 0.65 -> 0.73 / 0.72, nyx's 0.59 / 0.69 -> 0.57 / 0.67 (against the first ground truth,
+    # before its brow tails were mended). false = raw opacity
     strand_seen: true
     # DEPARTURE (issue 13): the hair segment (the one holding most of the scalp region) is cleaned along the regions.
     # Over the surface it runs from the hairline down the face's dark lines (LAM's nostrils, lids, jaw ink), and the

@@ -7,9 +7,11 @@ project's CPU renderer does it; every pixel hands its weight (alpha x transmitta
 last polygon holding that pixel whose colour rule the Gaussian meets, else to the view's default. So a Gaussian
 votes only as much as the view shows of it, and hidden ones do not vote. Coarse views (the whole head)
 decide hair / clothing / skin; fine views (close-ups of the face) override with brows, eyes, lips, beard and
-mustache where their votes beat "keep". An "ignore" polygon abstains. The eyeballs (the two small connected
-components of the FLAME-topology mesh, the same vertex sets on both heads) are eyes where no view shows them;
-every other Gaussian that no view shows takes the label most of its 8 nearest shown neighbours hold.
+mustache where their votes beat "keep". An "ignore" polygon abstains; a fine view whose default is "ignore"
+speaks only inside its polygons (a close-up drawn round one feature, e.g. a brow's tail seen from the side).
+The eyeballs (the two small connected components of the FLAME-topology mesh, the same vertex sets on both heads)
+are eyes where no view shows them; every other Gaussian that no view shows takes the label most of its 8 nearest
+shown neighbours hold.
 
     python ground_truth/real_heads/make_ground_truth.py [--realdata ../shared/realdata] [--out DIR] [--pictures DIR]
 """
@@ -53,6 +55,11 @@ KEEP = "keep"  # a fine view's vote for "leave the coarse label"
 IGNORE = "ignore"  # a polygon where the view has no say (it cannot tell, e.g. neck from collar, brows seen edge-on)
 MIN_SEEN = 0.1  # a Gaussian of which no view shows at least this share is "seen in no view"
 NEIGHBOURS = 8  # seen neighbours that vote for a Gaussian seen in no view
+REMOVAL_GROUPS = {  # what removal_sheet takes away, row by row
+    "brows": ("left_eyebrow", "right_eyebrow"),
+    "eyes": ("left_eye", "right_eye"),
+    "lips, beard, mustache": ("lips", "beard", "mustache"),
+}
 SHEET_VIEWS = ["front", "left34", "right34", "back", "face_front", "face_below"]  # the summary picture
 COLOUR_RULES = ("luma", "r", "g", "b", "saturation", "green")  # what a polygon's "where" may bound
 
@@ -125,8 +132,8 @@ def view_votes(head: Head, view: dict, colour: dict[str, np.ndarray], labels: tu
         rule_ok[:, k] = _meets(polygon.get("where", {}), colour, source)
         polygon_label[k] = index.get(polygon["label"], -1)  # ignore: no vote there
     default = view.get("default") or KEEP
-    if default not in index:
-        raise AvatarInputError(source, "default", f"expected one of {labels} or null, found {default!r}")
+    if default not in (*index, IGNORE):
+        raise AvatarInputError(source, "default", f"expected one of {(*labels, IGNORE)} or null, found {default!r}")
     with torch.no_grad():
         p = project(head.splats, camera)
     picked = p.index.numpy()
@@ -149,7 +156,7 @@ def view_votes(head: Head, view: dict, colour: dict[str, np.ndarray], labels: tu
         inside,
         rule_ok[picked],
         polygon_label,
-        index[default],
+        index.get(default, -1),  # "ignore": pixels outside the polygons do not vote (a close-up of one feature)
         len(labels),
     )
     # the share of each Gaussian the image shows: its weights over its whole footprint, opacity x 2 pi / sqrt(det conic)
@@ -299,6 +306,19 @@ def check_sheet(head: Head, labels: np.ndarray, views: dict[str, dict], names: l
     return contact_sheet([plain, coloured], ["render", "parts"], names, f"{head.name}: ground truth", present)
 
 
+def removal_sheet(head: Head, labels: np.ndarray, views: dict[str, dict], names: list[str], size: int = 256) -> Image.Image:
+    """The head rendered whole and without each facial part: what a part's labels miss is left standing (a brow tail,
+    a lash line), what they take too much of leaves holes in the skin."""
+    rows, titles = [], []
+    for title, drop in (("render", ()), *((f"without {name}", parts) for name, parts in REMOVAL_GROUPS.items())):
+        keep = np.flatnonzero(~np.isin(labels, drop))
+        splats = head.splats.subset(keep) if drop else head.splats
+        cameras = [view_camera({**views[n]["camera"], "size": size}, head.centre) for n in names]
+        rows.append([render(splats, camera, backend="cpu").to_uint8() for camera in cameras])
+        titles.append(title)
+    return contact_sheet(rows, titles, names, f"{head.name}: ground truth parts removed", {})
+
+
 def make(realdata: Path, out: Path, heads: tuple[str, ...] = tuple(HEADS), pictures: Path | None = None) -> dict[str, np.ndarray]:
     """Label every head in ``realdata`` and write ``<out>/<head>.parquet`` (and check sheets to ``pictures``)."""
     result = {}
@@ -318,6 +338,7 @@ def make(realdata: Path, out: Path, heads: tuple[str, ...] = tuple(HEADS), pictu
             for group, names in (("head", coarse), ("face", fine)):
                 check_sheet(head, labels, views, names).save(pictures / f"{name}_{group}.png")
             check_sheet(head, labels, views, SHEET_VIEWS, size=200).save(pictures / f"{name}_ground_truth.png", optimize=True)
+            removal_sheet(head, labels, views, fine).save(pictures / f"{name}_removed.png")
         result[name] = labels
     return result
 
