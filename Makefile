@@ -75,9 +75,9 @@ realdata:
 
 # segment, swap and evaluate on the real heads (conf/realheads)
 realheads: $(STAMP) realdata
-	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipeline=segment
-	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipeline=swap
-	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipeline=evaluate
+	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipelines=segment
+	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipelines=swap
+	KEDRO_ENV=realheads $(VENV)/bin/kedro run --pipelines=evaluate
 
 clean-data:
 	find data -mindepth 2 ! -name .gitkeep -delete

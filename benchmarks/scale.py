@@ -4,7 +4,7 @@
     python benchmarks/scale.py --avatars 3 --gaussians 20000 --epochs 10
 
 Builds a throwaway copy of this project in a temporary folder, synthesizes the demo heads once,
-then times ``kedro run --pipeline=segment`` with each runner in this process (the Dask workers are
+then times ``kedro run --pipelines=segment`` with each runner in this process (the Dask workers are
 its children), and prints the wall times, the per-avatar cost and, last, the ratio of the Dask
 run (the runner's default shape on 2 cores: 2 workers x 1 thread) over the sequential one.
 """
@@ -51,7 +51,7 @@ def make_project(folder: Path, avatars: int, gaussians: int | None, epochs: int 
 
 
 def run(root: Path, pipeline: str, runner: DaskRunner | None = None) -> float:
-    """Wall seconds of one ``kedro run --pipeline=<pipeline>`` (session, MLflow run and all)."""
+    """Wall seconds of one ``kedro run --pipelines=<pipeline>`` (session, MLflow run and all)."""
     while mlflow.active_run() is not None:
         mlflow.end_run()
     bootstrap_project(root)

@@ -14,14 +14,14 @@ from faceparts_pipeline.pipelines.swap.nodes import _pick_segments, plan_transfe
 
 COMMA_FORM = "swap.source=demo_04,swap.segments=[mustache,left_eyebrow],swap.target=demo_05"
 WORKING = (
-    'kedro run --pipeline=swap --params "swap.source=demo_04,swap.segments=mustache+left_eyebrow,swap.target=demo_05"',
+    'kedro run --pipelines=swap --params "swap.source=demo_04,swap.segments=mustache+left_eyebrow,swap.target=demo_05"',
     "faceparts-pipeline swap --source demo_04 --segments mustache left_eyebrow --target demo_05",
 )
 
 
 @pytest.mark.parametrize(
     "args",
-    [["--pipeline=swap", "--params", COMMA_FORM], ["run", "--pipeline=swap", "--params", COMMA_FORM]],
+    [["--pipelines=swap", "--params", COMMA_FORM], ["run", "--pipelines=swap", "--params", COMMA_FORM]],
     ids=["faceparts-pipeline", "faceparts-pipeline run"],
 )
 def test_the_comma_form_fails_before_running_and_prints_the_working_commands(args):
@@ -33,7 +33,7 @@ def test_the_comma_form_fails_before_running_and_prints_the_working_commands(arg
 
 def test_kedro_run_is_the_projects_run_with_the_same_options_as_kedros():
     assert cli.commands["run"] is run and [p.name for p in run.params] == [p.name for p in kedro_run.params]
-    ctx = run.make_context("run", ["--pipeline=swap", "--params", "swap.source=a,swap.segments=[beard],swap.n=4"])
+    ctx = run.make_context("run", ["--pipelines=swap", "--params", "swap.source=a,swap.segments=[beard],swap.n=4"])
     assert ctx.params["params"] == {"swap": {"source": "a", "segments": ["beard"], "n": 4}}  # what parses stays Kedro's
 
 

@@ -311,7 +311,7 @@ def test_readme_command_runs(line, project):
 def test_kedro_run_refuses_the_comma_form_with_the_working_commands(project):
     params = "swap.source=demo_04,swap.segments=[mustache,left_eyebrow],swap.target=demo_05"
     with pytest.raises(click.BadParameter) as info:  # before anything runs
-        run_kedro(["kedro", "run", "--pipeline=swap", "--params", params], project)
+        run_kedro(["kedro", "run", "--pipelines=swap", "--params", params], project)
     message = info.value.format_message()
     assert "swap.segments=mustache+left_eyebrow" in message
     assert "faceparts-pipeline swap --source demo_04 --segments mustache left_eyebrow --target demo_05" in message
@@ -322,7 +322,7 @@ def _versions(folder: Path) -> set[str]:
 
 
 def test_a_rerun_with_another_n_keeps_the_first_pictures(project):
-    for line in ("kedro run --pipeline=synthesize", "kedro run --pipeline=segment"):  # done already by the README's
+    for line in ("kedro run --pipelines=synthesize", "kedro run --pipelines=segment"):  # done already by the README's
         dispatch(line, project)
     name = "tiny_00__hair+clothing__tiny_01"
     pictures, models = project / "data" / "08_reporting" / "swaps" / name, project / "data" / "07_model_output" / "swaps" / name

@@ -27,7 +27,7 @@ server:
 
 tracking:
   # You can specify a list of pipeline names for which tracking will be disabled
-  # Running "kedro run --pipeline=<pipeline_name>" will not log parameters
+  # Running "kedro run --pipelines=<pipeline_name>" will not log parameters
   # in a new mlflow run
 
   disable_tracking:

@@ -1,7 +1,7 @@
 # The evaluate pipeline (paper: "Experiments", Table 1). `profile` picks the protocol:
 #   quick  - the demo's: 3 timestamps x 2 views at 224 px, one source avatar per class (minutes on 2 cores)
 #   paper  - 20 timestamps x 3 views at 512 px, every source avatar of every class
-#   kedro run --pipeline=evaluate --params "evaluate.profile=paper"
+#   kedro run --pipelines=evaluate --params "evaluate.profile=paper"
 # Any key below overrides the profile (the profiles themselves: faceparts_pipeline/evaluate/protocol.py).
 evaluate:
   profile: quick

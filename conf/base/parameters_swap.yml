@@ -1,5 +1,5 @@
 # The swap pipeline (paper: "Face Swap"). Either name one transfer on the command line:
-#   kedro run --pipeline=swap --params "swap.source=demo_00,swap.segments=[beard],swap.target=demo_01"
+#   kedro run --pipelines=swap --params "swap.source=demo_00,swap.segments=[beard],swap.target=demo_01"
 # or list several under `transfers` (each may override strategy, n, o, hair_transplant).
 swap:
   source: null

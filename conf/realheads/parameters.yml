@@ -1,7 +1,7 @@
 # Real heads: the two LAM avatars of ../shared/realdata (LAM archives, MIT licensed; `make realdata`
 # links them, the ARKit clip and their ground truth under data/01_raw/avatars/<id>/, nothing is copied
 # into the repository). Run every pipeline on them with this configuration environment:
-#   KEDRO_ENV=realheads kedro run --pipeline=segment
+#   KEDRO_ENV=realheads kedro run --pipelines=segment
 # (KEDRO_ENV rather than --env: the avatar namespaces are built before Kedro reads --env.)
 avatars: [lam_nyx, lam_p2-1]
 
@@ -18,7 +18,7 @@ swap:  # replaces base's swap block whole (Kedro merges top-level keys), so ever
     - {source: lam_p2-1, segments: [beard], target: lam_nyx}
     - {source: lam_nyx, segments: [hair], target: lam_p2-1, hair_transplant: true}
 
-sweep:  # the real heads beside two demo heads (`make demo` or `kedro run --pipeline=synthesize` makes those);
+sweep:  # the real heads beside two demo heads (`make demo` or `kedro run --pipelines=synthesize` makes those);
   # replaces base's sweep block whole, so every key is here
   avatars: [lam_nyx, lam_p2-1, demo_00, demo_01]
   k: [3, 4, 5, 6, 7]

@@ -93,7 +93,7 @@ def comma_split_hint(value: str) -> str | None:
     joined = ",".join(f"{k}={'+'.join(segments) if k == 'swap.segments' else v}" for k, v in pairs.items())
     return (
         f"{head} Join several segments with '+':\n"
-        f'  kedro run --pipeline=swap --params "{joined}"\n'
+        f'  kedro run --pipelines=swap --params "{joined}"\n'
         f"or use the project command:\n  {swap_command_line(pairs, segments)}"
     )
 
@@ -186,7 +186,7 @@ def swap(
     env: str | None,
     params: dict[str, Any],
 ) -> dict[str, Any]:
-    """Transplant SEGMENTS of SOURCE onto TARGET: `kedro run --pipeline=swap` with these as `swap.*` parameters."""
+    """Transplant SEGMENTS of SOURCE onto TARGET: `kedro run --pipelines=swap` with these as `swap.*` parameters."""
     names = split_segments(segments)
     if not names:
         raise click.BadParameter("expected at least one segment name or id", param_hint="--segments")

@@ -42,6 +42,6 @@ def test_the_page_says_what_to_run_first(tmp_path, monkeypatch):
     try:
         assert app.view.shown.key == "tiny_00" and len(app.view.shown.table) == len(avatar.gaussians)  # drawn all the same
         for text in (app.status_md.content, app.transfer_md.content):
-            assert "kedro run --pipeline=segment" in text and "make demo" in text, text
+            assert "kedro run --pipelines=segment" in text and "make demo" in text, text
     finally:
         server.stop()

@@ -189,7 +189,7 @@ def _executing(dask_worker: Any, keys: set[str]) -> int:
 class DaskRunner(AbstractRunner):
     """Kedro runner that runs every node as a Dask distributed task.
 
-    ``kedro run --pipeline=segment --runner=faceparts_pipeline.runners.DaskRunner``, optionally
+    ``kedro run --pipelines=segment --runner=faceparts_pipeline.runners.DaskRunner``, optionally
     ``--runner-params "n_workers=2,threads_per_worker=1"`` (local cluster) or
     ``address=tcp://host:8786`` (else ``DASK_SCHEDULER_ADDRESS``) for an existing scheduler.
     """

@@ -1,7 +1,7 @@
 """Segments from channels: clustering inside each channel, then (optionally) parts cut out along face regions.
 
 One function for the segment and sweep pipelines, so a sweep cell is exactly what ``kedro run
---pipeline=segment`` would produce with that cell's settings.
+--pipelines=segment`` would produce with that cell's settings.
 """
 
 from __future__ import annotations

@@ -53,7 +53,7 @@ class ViewerApp:
         if not known:
             self.status(
                 f"**No avatars in this project yet.** Run `{FIRST_RUN}` (demo avatars, segments and a transfer) or "
-                "`kedro run --pipeline=synthesize`, then reload this page. Your own avatars go under "
+                "`kedro run --pipelines=synthesize`, then reload this page. Your own avatars go under "
                 "`data/01_raw/avatars/<id>/` (see the README)."
             )
             return
@@ -180,7 +180,7 @@ class ViewerApp:
         shown.overlay = self._overlay(data, shown) if (self.regions_cb.value and data is not None) else None
         if self.regions_cb.value and shown.overlay is None:
             self.status(
-                f"No landmark regions for `{shown.key}` yet: run `kedro run --pipeline=segment` "
+                f"No landmark regions for `{shown.key}` yet: run `kedro run --pipelines=segment` "
                 "(regions are found first), then Reload catalog."
             )
         self.view.draw()
@@ -249,7 +249,7 @@ class ViewerApp:
         targets = self.catalog.avatars_on_disk()
         if not sources:
             self.transfer_md.content = (
-                f"No avatar has segments yet: run `{FIRST_RUN}` or `kedro run --pipeline=segment`, then Reload catalog."
+                f"No avatar has segments yet: run `{FIRST_RUN}` or `kedro run --pipelines=segment`, then Reload catalog."
             )
             return
         self.source_dd.options = sources

@@ -50,11 +50,11 @@ class AvatarData:
         if self.is_swap:
             return (
                 f"`{self.avatar_id}` is a swap output: it has no segments of its own until you add it to `avatars` "
-                "in conf/local/parameters.yml and run `kedro run --pipeline=segment`"
+                "in conf/local/parameters.yml and run `kedro run --pipelines=segment`"
             )
         return (
             f"no segments for `{self.avatar_id}` yet: run `{FIRST_RUN}` (everything) or "
-            f"`kedro run --pipeline=segment --namespaces={self.avatar_id}`, then reload this page"
+            f"`kedro run --pipelines=segment --namespaces={self.avatar_id}`, then reload this page"
         )
 
 

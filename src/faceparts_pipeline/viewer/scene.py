@@ -110,7 +110,7 @@ def segment_groups(segments: pd.DataFrame, clusters: pd.DataFrame, num_gaussians
     if len(clusters) != num_gaussians:
         raise ValueError(
             f"clusters table has {len(clusters)} rows but the avatar has {num_gaussians} Gaussians: "
-            "the segments are stale, rerun `kedro run --pipeline=segment`"
+            "the segments are stale, rerun `kedro run --pipelines=segment`"
         )
     channel, cluster = clusters["channel"].to_numpy(), clusters["cluster"].to_numpy()
     keys = np.array([segment_key(c, k) if k != NOISE else "" for c, k in zip(channel, cluster, strict=True)], dtype=object)

@@ -5,7 +5,7 @@ merges it with :func:`~faceparts_pipeline.pipelines.swap.nodes.edit_avatar`, the
 pipeline's ``run_transfers`` node calls; saving runs the swap pipeline itself through a
 ``KedroSession`` with the same ``swap.*`` runtime parameters that the shown command passes, so a
 transfer chosen by eye is written (versioned, with its pictures) exactly as
-``kedro run --pipeline=swap --params ...`` writes it.
+``kedro run --pipelines=swap --params ...`` writes it.
 """
 
 from __future__ import annotations
@@ -66,11 +66,11 @@ class TransferChoice:
         return pairs
 
     def kedro_command(self) -> str:
-        """``kedro run --pipeline=swap --params ...`` that writes this transfer (segments joined with '+')."""
+        """``kedro run --pipelines=swap --params ...`` that writes this transfer (segments joined with '+')."""
         pairs = self._pairs()
         items = [f"swap.source={self.source}", f"swap.segments={'+'.join(self.segments)}", f"swap.target={self.target}"]
         items += [f"{k}={v}" for k, v in pairs.items() if k not in ("swap.source", "swap.target")]
-        return shlex.join(["kedro", "run", "--pipeline=swap", "--params", ",".join(items)])
+        return shlex.join(["kedro", "run", "--pipelines=swap", "--params", ",".join(items)])
 
     def project_command(self) -> str:
         """The same as ``faceparts-pipeline swap ...`` (the project's command)."""

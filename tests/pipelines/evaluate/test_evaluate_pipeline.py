@@ -1,4 +1,4 @@
-"""``kedro run --pipeline=evaluate`` on two tiny demo avatars, with the real offline face models."""
+"""``kedro run --pipelines=evaluate`` on two tiny demo avatars, with the real offline face models."""
 
 from __future__ import annotations
 

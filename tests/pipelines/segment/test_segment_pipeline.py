@@ -1,4 +1,4 @@
-"""``kedro run --pipeline=segment`` on two tiny demo avatars through a real KedroSession."""
+"""``kedro run --pipelines=segment`` on two tiny demo avatars through a real KedroSession."""
 
 from __future__ import annotations
 

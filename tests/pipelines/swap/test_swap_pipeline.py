@@ -1,4 +1,4 @@
-"""``kedro run --pipeline=swap`` on two tiny demo avatars, transfer named on the command line."""
+"""``kedro run --pipelines=swap`` on two tiny demo avatars, transfer named on the command line."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``kedro run --pipeline=synthesize`` on two tiny avatars, through a real KedroSession."""
+"""``kedro run --pipelines=synthesize`` on two tiny avatars, through a real KedroSession."""
 
 from __future__ import annotations
 
