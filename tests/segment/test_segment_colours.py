@@ -16,6 +16,12 @@ def test_parts_get_distinct_colours_and_skin_one_tone():
     assert len(set(parts)) == len(parts) and SKIN_COLOUR not in parts
     assert {colour_of[f"c0_s{i}"] for i in range(17)} == {SKIN_COLOUR}
     # every part in the legend (the lips too, though 23 segments come before it), unnamed ones after the parts
-    assert list(legend)[:6] == ["c0_s17 hair", "c0_s18 left_eye", "c0_s19 right_eye", "c0_s21 left_eyebrow",
-                                "c0_s22 right_eyebrow", "c0_s23 lips"]
+    assert list(legend)[:6] == [
+        "c0_s17 hair",
+        "c0_s18 left_eye",
+        "c0_s19 right_eye",
+        "c0_s21 left_eyebrow",
+        "c0_s22 right_eyebrow",
+        "c0_s23 lips",
+    ]
     assert list(legend)[6:] == ["c0_s20 segment", "skin (17 segments)"]
