@@ -93,6 +93,19 @@ segment:
     # scalp not darker than the skin by `darker` leave it; scalp Gaussians that a view round the head shows by at least
     # `min_shown` of themselves join it (the skin under the hair and LAM's inner scalp sheet are hidden). Real heads'
     # hair 0.65 / 0.58 -> 0.73 / 0.74 (nyx / p2-1); darker 0.3-0.5 and min_shown 0.75-0.9 all >= 0.71. false = off
+    # DEPARTURE (issue 13): each of `parts` also takes the Gaussians within `near` metres of it that the renders of the
+    # face (10 views, render/visibility.py FACE) show mostly where the part's Gaussians, rendered alone, cover at least
+    # `coverage` alpha: the light Gaussians between a LAM brow's strands and the half-hidden inner ones that show only
+    # through it, which a person circling the brow takes with it (the shading round it shows beside it and stays out).
+    # Parts drawn with strands (median elongation >= semantic.min_elongation: the demo heads') are left alone.
+    # Brows 0.62 / 0.67 -> 0.80 / 0.75 (nyx), 0.71 / 0.70 -> 0.74 / 0.77 (p2-1); coverage 0.25-0.45 and near 4-9 mm all
+    # >= 0.70; on p2-1's goatee (mostly jaw hatching) it adds the hatching's neighbours (0.30 -> 0.29), so not listed.
+    # enabled: false = off
+    fill_in:
+      enabled: true
+      parts: [left_eyebrow, right_eyebrow]
+      coverage: 0.35
+      near: 0.006
     hair:
       enabled: true
       min_shown: 0.85

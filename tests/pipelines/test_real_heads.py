@@ -83,15 +83,15 @@ def test_real_heads_are_segmented_named_transplanted_and_evaluated(real_heads, r
 # measured with the conf's defaults (README, Segmentation): what the real heads reach and must keep reaching
 BAR = 0.7
 REACHED = {
-    "lam_nyx": ("hair", "left_eye", "right_eye", "lips"),
-    "lam_p2-1": ("hair", "left_eyebrow", "left_eye", "right_eye", "lips"),
+    "lam_nyx": ("hair", "left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips"),
+    "lam_p2-1": ("hair", "left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips"),
 }
 
 
 def test_real_heads_segment_with_the_confs_defaults_reach_the_bar(real_heads, run_pipeline):
     """The segment pipeline with conf/base's segment and regions parameters as they are (not the tiny ones), scored
-    against the hand-made ground truth: the parts the defaults isolate stay >= 0.7 best-match IoU. (nyx's brows,
-    0.62 / 0.67, p2-1's right brow, 0.698, and its goatee, 0.30, do not reach it yet: README, Real heads.)"""
+    against the hand-made ground truth: the parts the defaults isolate stay >= 0.7 best-match IoU. (p2-1's goatee,
+    0.30, does not reach it yet: README, Real heads.)"""
     project = real_heads
     local = project / "conf" / "local"
     (local / "parameters_segment.yml").unlink()  # conf/base's segment block, whole

@@ -7,16 +7,21 @@ import re
 import numpy as np
 import pytest
 
+from faceparts_pipeline.render import Camera
+from faceparts_pipeline.render.visibility import AvatarViews
 from faceparts_pipeline.segment.catalog import UNNAMED, semantic_name
 from faceparts_pipeline.segment.cluster import NOISE
 from faceparts_pipeline.segment.grouping import group_segments, seen_opacity, split_settings
 from faceparts_pipeline.segment.region_split import (
     SplitSettings,
+    fill_by_footprint,
     hair_by_regions,
     looks_like_strands,
     skin_channel,
     split_by_regions,
+    split_parts,
 )
+from tests.render.test_renderer import _splats
 
 STRANDS = {"hair", "left_eyebrow", "right_eyebrow", "beard", "mustache"}
 SETTINGS = SplitSettings(min_size=5)
@@ -196,3 +201,67 @@ def test_strands_judged_as_seen_leave_the_half_hidden_shading_under_a_brow_and_k
     segment["split"]["strand_seen"] = "yes"
     with pytest.raises(ValueError, match="split.strand_seen"):
         group_segments(world, channels, segment, regions, **args)
+
+
+def _brow_scene():
+    """A brow of five dark splats at 1 m before a camera (2 px a mm); beside it what a fill-in must judge."""
+    means = [[x, 0, 1.0] for x in (-0.008, -0.004, 0.0, 0.004, 0.008)] + [
+        [0.0, 0.0, 1.003],  # 5: an inner one behind the brow, showing only through it
+        [0.002, 0.0, 0.999],  # 6: a light one on the brow
+        [0.0, 0.005, 1.0],  # 7: shading 5 mm below it, drawn mostly beside it
+        [0.0, 0.0, 0.95],  # 8: something 5 cm in front, within the brow's pixels but far from it
+        [0.004, 0.0, 0.998],  # 9: a Gaussian of another part (an eye, say) on the brow
+    ]
+    scales = [[0.003, 0.0015, 0.0003]] * 5 + [[0.001] * 3, [0.0008] * 3, [0.004, 0.002, 0.0003], [0.0008] * 3, [0.0008] * 3]
+    opacity = [0.8] * 5 + [0.9, 0.5, 0.4, 0.5, 0.5]
+    rgb = [[0.1] * 3] * 6 + [[0.9] * 3, [0.4] * 3, [0.5] * 3, [0.5] * 3]
+    camera = Camera(101, 101, 2000.0, 2000.0, 50.5, 50.5, np.eye(4))
+    channels = np.array([1] * 5 + [0] * 4 + [2])
+    clusters = np.array([3] * 5 + [0] * 4 + [5])
+    named = {"left_eyebrow": (1, 3), "left_eye": (2, 5)}
+    return np.asarray(means), AvatarViews(_splats(means, scales, opacity, rgb), (camera,)), channels, clusters, named
+
+
+def test_the_fill_in_takes_what_shows_through_and_on_a_brow_and_leaves_what_shows_beside_it_or_is_far():
+    means, views, channels, clusters, named = _brow_scene()
+    settings = SplitSettings(fill_parts=("left_eyebrow",), fill_coverage=0.35, fill_near=0.006)
+    out_channels, out = fill_by_footprint(channels, clusters, named, means, views.coverage_votes, settings)
+    brow = (out_channels == 1) & (out == 3)
+    assert brow.tolist() == [True] * 7 + [False] * 3, "inner and light join; the shading, the far one and the eye stay"
+    assert (out_channels[9], out[9]) == (2, 5)
+    off = SplitSettings(fill_parts=(), fill_coverage=0.35, fill_near=0.006)
+    same = fill_by_footprint(channels, clusters, named, means, views.coverage_votes, off)
+    assert np.array_equal(same[1], clusters) and np.array_equal(same[0], channels)
+    wide = SplitSettings(fill_parts=("left_eyebrow",), fill_coverage=0.35, fill_near=0.1)
+    assert fill_by_footprint(channels, clusters, named, means, views.coverage_votes, wide)[1][8] == 3, "near enough now"
+    strands = np.array([8.0] * 5 + [1.0] * 5)  # a brow drawn with strands: what shows between them is skin
+    kept = fill_by_footprint(channels, clusters, named, means, views.coverage_votes, settings, strands, 2.0)
+    assert np.array_equal(kept[1], clusters)
+    round_splats = np.ones(10)
+    assert np.array_equal(
+        fill_by_footprint(channels, clusters, named, means, views.coverage_votes, settings, round_splats)[1], out
+    )
+
+
+def test_split_parts_names_the_segment_each_part_became():
+    channels, clusters, parts = _case()
+    out_channels, out, named = split_parts(channels, clusters, parts, STRANDS, SETTINGS)
+    assert set(named) <= set(SETTINGS.parts) and named
+    for part, (c, k) in named.items():
+        members = (out_channels == c) & (out == k)
+        assert members.any() and set(parts[members]) == {part}
+
+
+@pytest.mark.parametrize(
+    ("fill", "names"),
+    [
+        ({"enabled": "yes"}, "split.fill_in.enabled"),
+        ({"enabled": True, "parts": "left_eyebrow"}, "split.fill_in.parts"),
+        ({"enabled": True, "coverage": 1.5}, "split.fill_in.coverage"),
+        ({"enabled": True, "near": 0}, "split.fill_in.near"),
+        ({"enabled": True, "radius": 1}, "split.fill_in"),
+    ],
+)
+def test_bad_fill_in_settings_name_the_parameter(fill, names):
+    with pytest.raises(ValueError, match=re.escape(names)):
+        split_settings({"fill_in": fill}, 10)

@@ -12,6 +12,7 @@ truth of the real heads is voted with the same kernel, per polygon label.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -22,6 +23,7 @@ from faceparts_pipeline.render.camera import Camera
 from faceparts_pipeline.render.framing import framed_camera, head_frame
 from faceparts_pipeline.render.projection import project_cpu
 from faceparts_pipeline.render.rasterize import MAX_ALPHA, MIN_ALPHA, MIN_TRANSMITTANCE, TILE, bin_gaussians
+from faceparts_pipeline.render.renderer import render
 from faceparts_pipeline.render.splats import Splats, splats_from_table
 from faceparts_pipeline.rig import Rig
 
@@ -78,10 +80,13 @@ def composite_votes(
     return votes
 
 
-def shown_share(splats: Splats, camera: Camera) -> np.ndarray:
-    """``(N,)``: the share of each Gaussian this camera's image shows (0 for those behind it or off screen)."""
+def footprint_votes(splats: Splats, camera: Camera, masks: np.ndarray | None = None) -> np.ndarray:
+    """``(N, 1 + M)``: the share of each Gaussian this camera's image shows outside every mask (column 0) and inside
+    mask ``m`` of ``masks`` (``(M, H, W)`` booleans; column ``1 + m``, the last mask holding a pixel wins). Without
+    masks, one column: the share shown. 0 for Gaussians behind the camera or off screen."""
+    masks = np.zeros((0, camera.height, camera.width), dtype=np.bool_) if masks is None else np.asarray(masks, np.bool_)
+    out = np.zeros((len(splats.means), 1 + len(masks)), dtype=np.float64)
     screen = project_cpu(splats, camera)
-    out = np.zeros(len(splats.means), dtype=np.float64)
     if not len(screen.index):
         return out
     xy, radius = screen.xy.astype(np.float32), screen.radius.astype(np.float32)
@@ -89,15 +94,19 @@ def shown_share(splats: Splats, camera: Camera) -> np.ndarray:
     offsets, ids = bin_gaussians(xy, radius, order, camera.width, camera.height, TILE)
     conic = screen.conic.astype(np.float64)
     opacity = screen.opacity.astype(np.float64)
-    no_masks = np.zeros((0, camera.height, camera.width), dtype=np.bool_)
     weights = composite_votes(
         offsets, ids, xy.astype(np.float64), conic, radius.astype(np.float64), opacity, camera.width, camera.height,
-        TILE, no_masks, np.zeros((len(opacity), 0), dtype=np.bool_), np.zeros(0, dtype=np.int64), 0, 1,
-    )[:, 0]  # fmt: skip
+        TILE, masks, np.ones((len(opacity), len(masks)), dtype=np.bool_), np.arange(1, len(masks) + 1), 0, 1 + len(masks),
+    )  # fmt: skip
     det = conic[:, 0] * conic[:, 2] - conic[:, 1] ** 2
     footprint = np.minimum(opacity, MAX_ALPHA) * 2.0 * np.pi / np.sqrt(np.maximum(det, 1e-12))
-    out[screen.index] = np.clip(weights / np.maximum(footprint, 1e-12), 0.0, 1.0)
+    out[screen.index] = np.clip(weights / np.maximum(footprint, 1e-12)[:, None], 0.0, 1.0)
     return out
+
+
+def shown_share(splats: Splats, camera: Camera) -> np.ndarray:
+    """``(N,)``: the share of each Gaussian this camera's image shows (0 for those behind it or off screen)."""
+    return footprint_votes(splats, camera)[:, 0]
 
 
 def most_shown_share(splats: Splats, cameras: Sequence[Camera]) -> np.ndarray:
@@ -110,6 +119,63 @@ def most_shown_share(splats: Splats, cameras: Sequence[Camera]) -> np.ndarray:
 
 # round the head at eye level and from above-behind, and from the top: every side of the hair seen once
 AROUND = tuple((float(yaw), float(pitch)) for pitch in (0, 35) for yaw in range(0, 360, 45)) + ((0.0, 80.0),)
+# the face from the front, both three-quarters and both sides, at eye level and from a little below
+FACE = tuple((float(yaw), float(pitch)) for pitch in (0, -20) for yaw in (-60, -30, 0, 30, 60))
+FACE_SIZE, FACE_DISTANCE = 512, 1.6  # pixels, head sizes: a LAM brow is ~10 px tall
+
+
+@dataclass(frozen=True)
+class AvatarViews:
+    """The neutral avatar's splats and a set of cameras framed on its head: what the renders of it show."""
+
+    splats: Splats
+    cameras: tuple[Camera, ...]
+
+    @classmethod
+    def of(
+        cls,
+        table: pd.DataFrame,
+        rig: Rig | None,
+        views: Sequence[tuple[float, float]] = AROUND,
+        size: int = 320,
+        distance: float = 2.6,
+    ) -> AvatarViews:
+        """``views`` (yaw, pitch in degrees) at ``distance`` head sizes, ``size`` pixels square."""
+        world = globalize(table, rig, 0 if rig is None else rig.neutral_timestep)
+        frame = head_frame(rig, world)
+        cameras = tuple(framed_camera(frame, yaw, pitch, distance, size=size) for yaw, pitch in views)
+        return cls(splats_from_table(world), cameras)
+
+    def most_shown_share(self) -> np.ndarray:
+        """``(N,)``: the largest share of each Gaussian that one of the views shows."""
+        return most_shown_share(self.splats, self.cameras)
+
+    def coverage_votes(self, members: np.ndarray, coverage: float) -> np.ndarray:
+        """``(N, 2)``, summed over the views: the share of each Gaussian shown outside / inside the pixels where the
+        ``members`` (a boolean mask), rendered alone, cover at least ``coverage`` (alpha). What a person circling the
+        part on the renders would take: whatever shows within it, hidden or light as it may be on its own. A
+        ``(P, N)`` stack of masks gives ``(P, N, 2)`` from one composite per view (where two parts' pixels overlap,
+        the later part's)."""
+        stack = np.atleast_2d(np.asarray(members, dtype=bool))
+        votes = np.zeros((len(stack), len(self.splats.means), 2), dtype=np.float64)
+        for camera in self.cameras:
+            drawn = np.stack(
+                [
+                    render(self.splats.subset(np.flatnonzero(m)), camera, background=(0.0, 0.0, 0.0), backend="cpu").alpha
+                    >= coverage
+                    for m in stack
+                ]
+            )
+            shares = footprint_votes(self.splats, camera, drawn)
+            total = shares.sum(axis=1)
+            votes[:, :, 1] += shares[:, 1:].T
+            votes[:, :, 0] += total[None, :] - shares[:, 1:].T
+        return votes[0] if np.asarray(members).ndim == 1 else votes
+
+
+def face_views(table: pd.DataFrame, rig: Rig | None) -> AvatarViews:
+    """The neutral avatar seen from :data:`FACE`, close enough that a brow is several pixels tall."""
+    return AvatarViews.of(table, rig, FACE, FACE_SIZE, FACE_DISTANCE)
 
 
 def avatar_shown_share(
@@ -120,8 +186,4 @@ def avatar_shown_share(
     distance: float = 2.6,
 ) -> np.ndarray:
     """``(N,)``: the largest share of each Gaussian of the neutral avatar that a view round the head shows."""
-    timestep = 0 if rig is None else rig.neutral_timestep
-    world = globalize(table, rig, timestep)
-    frame = head_frame(rig, world)
-    cameras = [framed_camera(frame, yaw, pitch, distance, size=size) for yaw, pitch in views]
-    return most_shown_share(splats_from_table(world), cameras)
+    return AvatarViews.of(table, rig, views, size, distance).most_shown_share()

@@ -6,14 +6,20 @@ One function for the segment and sweep pipelines, so a sweep cell is exactly wha
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from faceparts_pipeline.segment.cluster import cluster_channels, clustering_options
-from faceparts_pipeline.segment.region_split import SplitSettings, hair_by_regions, part_names, split_by_regions
+from faceparts_pipeline.segment.region_split import (
+    SplitSettings,
+    fill_by_footprint,
+    hair_by_regions,
+    part_names,
+    split_parts,
+)
 
 
 @dataclass(frozen=True)
@@ -53,6 +59,7 @@ def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
     never_in = hair.get("never_in", SplitSettings.hair_never_in)
     if isinstance(never_in, str) or not all(isinstance(r, str) for r in never_in):
         raise ValueError(f"segment parameter 'split.hair.never_in': expected a list of region names, found {never_in!r}")
+    fill = _fill_in_settings(dict(split.get("fill_in") or {}))
     return SplitSettings(
         tuple(split.get("parts", SplitSettings.parts)),
         min_size,
@@ -62,7 +69,30 @@ def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
         hair_min_shown=float(shown),
         hair_darker=None if hair_darker is None else float(hair_darker),
         hair_never_in=tuple(never_in),
+        **fill,
     )
+
+
+def _fill_in_settings(fill: dict[str, Any]) -> dict[str, Any]:
+    """The ``segment.split.fill_in`` block as SplitSettings' fill fields; errors name the parameter."""
+    unknown = set(fill) - {"enabled", "parts", "coverage", "near"}
+    if unknown:
+        raise ValueError(
+            f"segment parameter 'split.fill_in': unknown key(s) {sorted(unknown)}; expected enabled, parts, coverage, near"
+        )
+    enabled = fill.get("enabled", False)
+    if not isinstance(enabled, bool):
+        raise ValueError(f"segment parameter 'split.fill_in.enabled': expected true or false, found {enabled!r}")
+    parts = fill.get("parts", [])
+    if isinstance(parts, str) or not all(isinstance(p, str) for p in parts):
+        raise ValueError(f"segment parameter 'split.fill_in.parts': expected a list of part names, found {parts!r}")
+    coverage = fill.get("coverage", SplitSettings.fill_coverage)
+    if isinstance(coverage, bool) or not isinstance(coverage, int | float) or not 0 < coverage < 1:
+        raise ValueError(f"segment parameter 'split.fill_in.coverage': expected an alpha in (0, 1), found {coverage!r}")
+    near = fill.get("near", SplitSettings.fill_near)
+    if isinstance(near, bool) or not isinstance(near, int | float) or not near > 0:
+        raise ValueError(f"segment parameter 'split.fill_in.near': expected a distance > 0 in metres, found {near!r}")
+    return {"fill_parts": tuple(parts) if enabled else (), "fill_coverage": float(coverage), "fill_near": float(near)}
 
 
 def seen_opacity(
@@ -83,6 +113,12 @@ def needs_views(segment: Mapping[str, Any]) -> bool:
     return bool(split.get("enabled")) and (bool((split.get("hair") or {}).get("enabled")) or split.get("strand_seen") is True)
 
 
+def needs_face_views(segment: Mapping[str, Any]) -> bool:
+    """Whether grouping with these segment parameters needs ``coverage_votes`` (the fill-in)."""
+    split = segment.get("split") or {}
+    return bool(split.get("enabled")) and (split.get("fill_in") or {}).get("enabled") is True
+
+
 def group_segments(
     world: np.ndarray,
     channels: np.ndarray,
@@ -95,12 +131,15 @@ def group_segments(
     opacity: np.ndarray | None = None,
     shown: np.ndarray | None = None,
     elongation: np.ndarray | None = None,
+    coverage_votes: Callable[[np.ndarray, float], np.ndarray] | None = None,
 ) -> Grouping:
     """Cluster as ``segment['dbscan']`` says, then split along ``regions`` (a region per Gaussian) where
     ``segment['split']['enabled']``; ``segment['semantic']`` maps regions to part names, ``colours`` (RGB per
     Gaussian) let strand parts keep only hair darker than the skin (``split.strand_darker``), ``opacity`` (0..1) only
     Gaussians opaque enough to be seen as hair (``split.strand_min_opacity``); ``shown`` (the largest share of each
-    Gaussian a view round the head shows) lets the hair rule (``split.hair``) take the scalp's outside."""
+    Gaussian a view round the head shows) lets the hair rule (``split.hair``) take the scalp's outside, and
+    ``coverage_votes`` (:meth:`~faceparts_pipeline.render.visibility.AvatarViews.coverage_votes` of views of the
+    face) lets ``split.fill_in``'s parts take what the renders show where they draw."""
     options = clustering_options(dict(segment["dbscan"]))
     result = cluster_channels(world, channels, **options, binding=binding, faces=faces, vertices=vertices)
     channel, cluster = result.channel, result.cluster
@@ -115,7 +154,7 @@ def group_segments(
             raise ValueError(f"segment parameter 'split.strand_seen': expected true or false, found {seen!r}")
         if seen and opacity is not None and shown is not None:
             opacity = seen_opacity(opacity, shown, elongation, float(semantic.get("min_elongation", 2.0)))
-        channel, cluster = split_by_regions(
+        channel, cluster, named = split_parts(
             channel,
             cluster,
             part_names(regions, semantic["regions"]),
@@ -126,4 +165,8 @@ def group_segments(
         )
         if settings.hair:
             channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours)
+        if settings.fill_parts and coverage_votes is not None:
+            channel, cluster = fill_by_footprint(
+                channel, cluster, named, world, coverage_votes, settings, elongation, float(semantic.get("min_elongation", 2.0))
+            )
     return Grouping(channel, cluster, result.was_noise.astype(bool), dict(result.eps), options["method"], options["noise"])

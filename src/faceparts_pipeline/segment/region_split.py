@@ -13,14 +13,17 @@ What is left of each segment keeps its id.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from faceparts_pipeline.segment.cluster import NOISE
 
 log = logging.getLogger(__name__)
 SKIN = "skin"
+MIN_SHOWN = 0.1  # the fill-in judges only Gaussians the views show at least this much of in all (as the ground truth)
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,10 @@ class SplitSettings:
         "nose", "left_cheek", "right_cheek", "lips", "mustache_zone", "beard_zone",
         "left_brow", "right_brow", "left_eye", "right_eye",
     )  # fmt: skip
+    # the fill-in (:func:`fill_by_footprint`) of these parts' segments; () = off
+    fill_parts: tuple[str, ...] = ()
+    fill_coverage: float = 0.35  # a pixel is the part's where its Gaussians, rendered alone, cover this much (alpha)
+    fill_near: float = 0.006  # metres: only Gaussians this close to one of the part's join it
 
 
 def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, hair: str = "hair") -> int | None:
@@ -79,7 +86,23 @@ def split_by_regions(
     colours: np.ndarray | None = None,
     opacity: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """New ``(channel, cluster)`` per Gaussian: each split part's region becomes one segment of its own.
+    """New ``(channel, cluster)`` per Gaussian: each split part's region becomes one segment of its own
+    (:func:`split_parts` without the names)."""
+    channels, clusters, _ = split_parts(channels, clusters, part_of_gaussian, strand_parts, settings, colours, opacity)
+    return channels, clusters
+
+
+def split_parts(
+    channels: np.ndarray,
+    clusters: np.ndarray,
+    part_of_gaussian: np.ndarray,
+    strand_parts: set[str],
+    settings: SplitSettings,
+    colours: np.ndarray | None = None,
+    opacity: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[int, int]]]:
+    """New ``(channel, cluster)`` per Gaussian and the ``(channel, cluster)`` of each part made: each split part's
+    region becomes one segment of its own.
 
     ``part_of_gaussian`` is the part name each Gaussian's region maps to ('' where none). A part's segment
     is filed under the channel most of its Gaussians come from, with the next free cluster id there;
@@ -89,8 +112,9 @@ def split_by_regions(
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
+    named: dict[str, tuple[int, int]] = {}
     if len(parts) != len(channels):
-        return channels.copy(), clusters.copy()
+        return channels.copy(), clusters.copy(), named
     skin = skin_channel(channels, parts)
     dark = _darker_than_skin(colours, parts, settings.strand_darker)
     out_channels, out_clusters = channels.copy(), clusters.copy()
@@ -108,10 +132,59 @@ def split_by_regions(
         values, counts = np.unique(channels[take], return_counts=True)
         channel = int(values[np.argmax(counts)])
         out_channels[take], out_clusters[take] = channel, next_id[channel]
+        named[part] = (channel, next_id[channel])
         next_id[channel] += 1
         sources = {int(v): int(c) for v, c in zip(values, counts, strict=True)}
         log.info("%d Gaussians in the %s region make one segment (from channels %s)", take.sum(), part, sources)
-    return out_channels, out_clusters
+    return out_channels, out_clusters, named
+
+
+def fill_by_footprint(
+    channels: np.ndarray,
+    clusters: np.ndarray,
+    named: Mapping[str, tuple[int, int]],
+    positions: np.ndarray,
+    coverage_votes: Callable[[np.ndarray, float], np.ndarray],
+    settings: SplitSettings,
+    elongation: np.ndarray | None = None,
+    min_elongation: float = 2.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """New ``(channel, cluster)``: each of ``settings.fill_parts`` also takes the Gaussians near it that the renders
+    show mostly where it draws (a departure from the paper).
+
+    ``coverage_votes(members, coverage)`` gives, per Gaussian, the share shown outside / inside the pixels the
+    members cover (:meth:`faceparts_pipeline.render.visibility.AvatarViews.coverage_votes`). The strand rules keep
+    what is dark, opaque and visible enough to be hair on its own; a LAM brow also holds light Gaussians between
+    its strands and half-hidden inner ones that show only through it, which a person circling the brow takes with
+    it, while the shading round it shows beside the brow and stays skin. Gaussians of another named part stay.
+    A part drawn with strands (median ``elongation`` >= ``min_elongation``) is left as it is: its strands draw the
+    hair themselves, and the skin showing between them is skin (the demo heads' brows fell to 0.93 with it).
+    """
+    channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
+    positions = np.asarray(positions, dtype=np.float64)
+    parts = [part for part in settings.fill_parts if part in named]
+    if elongation is not None and len(elongation) == len(channels):
+        stranded = {
+            p for p in parts if np.median(elongation[(channels == named[p][0]) & (clusters == named[p][1])]) >= min_elongation
+        }
+        if stranded:
+            log.info("no fill-in for %s: drawn with strands", sorted(stranded))
+        parts = [p for p in parts if p not in stranded]
+    if not parts:
+        return channels, clusters
+    segment_of = {part: (channels == c) & (clusters == k) for part, (c, k) in named.items()}
+    taken = np.any(list(segment_of.values()), axis=0)  # what a named part holds stays there
+    votes = coverage_votes(np.stack([segment_of[part] for part in parts]), settings.fill_coverage)  # one pass for all
+    for part, part_votes in zip(parts, votes, strict=True):
+        channel, cluster = named[part]
+        members = segment_of[part]
+        distance, _ = cKDTree(positions[members]).query(positions, distance_upper_bound=settings.fill_near)
+        inside = (part_votes[:, 1] > part_votes[:, 0]) & (part_votes.sum(axis=1) >= MIN_SHOWN)
+        join = np.isfinite(distance) & inside & ~taken & (clusters != NOISE)
+        channels[join], clusters[join] = channel, cluster
+        taken |= join
+        log.info("%s (c%d_s%d): %d Gaussians shown where it draws join it", part, channel, cluster, int(join.sum()))
+    return channels, clusters
 
 
 def _darker_than_skin(colours: np.ndarray | None, parts: np.ndarray, share: float | None) -> np.ndarray | None:

@@ -13,13 +13,13 @@ from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.render.framing import cameras_from_params
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
-from faceparts_pipeline.render.visibility import avatar_shown_share
+from faceparts_pipeline.render.visibility import avatar_shown_share, face_views
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.segment.catalog import build_catalog, elongation
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS
-from faceparts_pipeline.segment.grouping import group_segments, needs_views
+from faceparts_pipeline.segment.grouping import group_segments, needs_face_views, needs_views
 from faceparts_pipeline.segment.model import DisentanglerConfig
 from faceparts_pipeline.segment.scores import segmentation_scores
 from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
@@ -92,6 +92,7 @@ def cluster_segments(
         opacity=gt.opacity_of(gaussians),
         shown=avatar_shown_share(gaussians, rig) if needs_views(params) else None,
         elongation=elongation(gaussians),
+        coverage_votes=face_views(gaussians, rig).coverage_votes if needs_face_views(params) else None,
     )
     out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
     out["eps"] = out["channel"].map(grouped.eps).astype("float64")

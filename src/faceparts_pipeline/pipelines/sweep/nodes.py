@@ -21,11 +21,11 @@ from PIL import Image as PILImage  # noqa: E402
 from faceparts_pipeline import gaussian_table as gt  # noqa: E402
 from faceparts_pipeline.render.framing import cameras_from_params  # noqa: E402
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
-from faceparts_pipeline.render.visibility import avatar_shown_share  # noqa: E402
+from faceparts_pipeline.render.visibility import avatar_shown_share, face_views  # noqa: E402
 from faceparts_pipeline.rig import Rig  # noqa: E402
 from faceparts_pipeline.segment.catalog import elongation  # noqa: E402
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS  # noqa: E402
-from faceparts_pipeline.segment.grouping import group_segments, needs_views  # noqa: E402
+from faceparts_pipeline.segment.grouping import group_segments, needs_face_views, needs_views  # noqa: E402
 from faceparts_pipeline.segment.inputs import regions_of_gaussians  # noqa: E402
 from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs  # noqa: E402
 from faceparts_pipeline.segment.scores import segment_ids, segmentation_scores  # noqa: E402
@@ -67,6 +67,7 @@ def sweep_cells(
     splat_elongation = elongation(point_cloud)
     # the views the hair rule looks from, once per avatar
     shown = avatar_shown_share(point_cloud, rig) if any(needs_views(c.segment) for c in cells) else None
+    face = face_views(point_cloud, rig) if any(needs_face_views(c.segment) for c in cells) else None
     rows, labels = [], {}
     for k in sweep["k"]:
         model_config = DisentanglerConfig.from_dict({**segment["model"], "k": int(k)})
@@ -76,6 +77,7 @@ def sweep_cells(
             grouped = group_segments(
                 world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices, colours=colours,
                 opacity=opacity, shown=shown, elongation=splat_elongation,
+                coverage_votes=None if face is None else face.coverage_votes,
             )
             segments = segment_ids(grouped.channel, grouped.cluster)
             row = {
