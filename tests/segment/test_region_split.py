@@ -18,7 +18,6 @@ from faceparts_pipeline.segment.region_split import (
     hair_by_regions,
     looks_like_strands,
     skin_channel,
-    split_by_regions,
     split_parts,
 )
 from tests.render.test_renderer import _splats
@@ -48,7 +47,7 @@ def _case():
 
 def test_a_brow_joined_to_the_hairline_the_lips_in_the_skin_and_an_eye_over_two_channels_become_segments():
     channels, clusters, parts = _case()
-    out_channels, out = split_by_regions(channels, clusters, parts, STRANDS, SETTINGS)
+    out_channels, out, _ = split_parts(channels, clusters, parts, STRANDS, SETTINGS)
     key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
     brow, hair, lips, eye = key[parts == "left_eyebrow"], key[parts == "hair"], key[parts == "lips"], key[parts == "left_eye"]
     assert len(set(brow)) == 1 and set(brow).isdisjoint(hair)  # the brow is a segment of its own
@@ -62,9 +61,9 @@ def test_a_brow_joined_to_the_hairline_the_lips_in_the_skin_and_an_eye_over_two_
 
 def test_small_pieces_are_left_alone_and_no_regions_change_nothing():
     channels, clusters, parts = _case()
-    _, out = split_by_regions(channels, clusters, parts, STRANDS, SplitSettings(min_size=9))
+    _, out, _ = split_parts(channels, clusters, parts, STRANDS, SplitSettings(min_size=9))
     assert (out[parts == "left_eyebrow"] == 0).all()  # 8 Gaussians: too few for a segment
-    same_channels, same = split_by_regions(channels, clusters, np.empty(0, object), STRANDS, SETTINGS)
+    same_channels, same, _ = split_parts(channels, clusters, np.empty(0, object), STRANDS, SETTINGS)
     assert (same == clusters).all() and (same_channels == channels).all()
 
 
@@ -96,12 +95,12 @@ def test_a_strand_part_keeps_only_hair_darker_than_the_skin():
     colours = np.full((len(parts), 3), 0.7)  # skin-coloured ...
     colours[40:52] = 0.2  # ... but for 12 dark goatee Gaussians
     colours[70:] = 0.25  # and the hair
-    out_channels, out = split_by_regions(channels, clusters, parts, STRANDS, SETTINGS, colours)
+    out_channels, out, _ = split_parts(channels, clusters, parts, STRANDS, SETTINGS, colours)
     key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
     goatee, chin = key[40:52], key[52:70]
     assert len(set(goatee)) == 1 and goatee[0] != "1_0"  # the dark hair is the beard segment
     assert set(chin) == {"1_0"}  # the skin-coloured chin stays where clustering put it
-    no_rule = split_by_regions(channels, clusters, parts, STRANDS, SplitSettings(min_size=5, strand_darker=None), colours)[1]
+    no_rule = split_parts(channels, clusters, parts, STRANDS, SplitSettings(min_size=5, strand_darker=None), colours)[1]
     assert len(set(no_rule[40:70])) == 1 and no_rule[40] != 0  # without the colour rule the whole chin is beard
 
 
@@ -116,13 +115,13 @@ def test_a_strand_part_keeps_only_gaussians_opaque_enough_to_be_seen_as_hair():
     opacity[52:62] = 0.08  # the faint ones
     opacity[62:] = 0.05  # faint lips: not a strand part, kept whole
     settings = SplitSettings(min_size=5, strand_min_opacity=0.15)
-    out_channels, out = split_by_regions(channels, clusters, parts, STRANDS, settings, colours, opacity)
+    out_channels, out, _ = split_parts(channels, clusters, parts, STRANDS, settings, colours, opacity)
     key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
     brow, faint, lips = key[40:52], key[52:62], key[62:]
     assert len(set(brow)) == 1 and brow[0] != "1_0"  # the opaque hair is the brow segment
     assert set(faint) == {"1_0"}  # the faint Gaussians stay where clustering put them
     assert len(set(lips)) == 1 and lips[0] not in {"1_0", brow[0]}  # the rule is for strand parts only
-    everything = split_by_regions(channels, clusters, parts, STRANDS, SETTINGS, colours, opacity)[1]
+    everything = split_parts(channels, clusters, parts, STRANDS, SETTINGS, colours, opacity)[1]
     assert len(set(everything[40:62])) == 1 and everything[40] != 0  # without it the faint ones join the brow
 
 

@@ -77,21 +77,6 @@ def looks_like_strands(channel: int, elongation: np.ndarray, skin: int | None, m
     return elongated or (skin is not None and channel != skin)
 
 
-def split_by_regions(
-    channels: np.ndarray,
-    clusters: np.ndarray,
-    part_of_gaussian: np.ndarray,
-    strand_parts: set[str],
-    settings: SplitSettings,
-    colours: np.ndarray | None = None,
-    opacity: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """New ``(channel, cluster)`` per Gaussian: each split part's region becomes one segment of its own
-    (:func:`split_parts` without the names)."""
-    channels, clusters, _ = split_parts(channels, clusters, part_of_gaussian, strand_parts, settings, colours, opacity)
-    return channels, clusters
-
-
 def split_parts(
     channels: np.ndarray,
     clusters: np.ndarray,
