@@ -42,9 +42,9 @@ from faceparts_pipeline.lam import read_lam
 from faceparts_pipeline.render import Camera, look_at, render, splats_from_table
 from faceparts_pipeline.render.pictures import PART_COLOURS, contact_sheet, label_colours
 from faceparts_pipeline.render.projection import project
-from faceparts_pipeline.render.rasterize import MAX_ALPHA, TILE, bin_gaussians
+from faceparts_pipeline.render.rasterize import TILE, bin_gaussians
 from faceparts_pipeline.render.splats import Splats
-from faceparts_pipeline.render.visibility import composite_votes
+from faceparts_pipeline.render.visibility import composite_votes, footprint
 
 HERE = Path(__file__).resolve().parent
 PROJECT = HERE.parents[1]
@@ -159,10 +159,8 @@ def view_votes(head: Head, view: dict, colour: dict[str, np.ndarray], labels: tu
         index.get(default, -1),  # "ignore": pixels outside the polygons do not vote (a close-up of one feature)
         len(labels),
     )
-    # the share of each Gaussian the image shows: its weights over its whole footprint, opacity x 2 pi / sqrt(det conic)
-    det = conic[:, 0] * conic[:, 2] - conic[:, 1] ** 2
-    footprint = np.minimum(p.opacity.numpy().astype(np.float64), MAX_ALPHA) * 2.0 * np.pi / np.sqrt(np.maximum(det, 1e-12))
-    votes[picked] = shown / np.maximum(footprint, 1e-12)[:, None]
+    # the share of each Gaussian the image shows: its weights over its whole footprint
+    votes[picked] = shown / np.maximum(footprint(p.opacity.numpy().astype(np.float64), conic), 1e-12)[:, None]
     return votes * float(view.get("weight", 1.0))
 
 

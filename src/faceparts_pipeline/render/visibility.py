@@ -98,10 +98,15 @@ def footprint_votes(splats: Splats, camera: Camera, masks: np.ndarray | None = N
         offsets, ids, xy.astype(np.float64), conic, radius.astype(np.float64), opacity, camera.width, camera.height,
         TILE, masks, np.ones((len(opacity), len(masks)), dtype=np.bool_), np.arange(1, len(masks) + 1), 0, 1 + len(masks),
     )  # fmt: skip
-    det = conic[:, 0] * conic[:, 2] - conic[:, 1] ** 2
-    footprint = np.minimum(opacity, MAX_ALPHA) * 2.0 * np.pi / np.sqrt(np.maximum(det, 1e-12))
-    out[screen.index] = np.clip(weights / np.maximum(footprint, 1e-12)[:, None], 0.0, 1.0)
+    out[screen.index] = np.clip(weights / np.maximum(footprint(opacity, conic), 1e-12)[:, None], 0.0, 1.0)
     return out
+
+
+def footprint(opacity: np.ndarray, conic: np.ndarray) -> np.ndarray:
+    """``(N,)``: each screen Gaussian's whole weight on an unobstructed image, the integral of its alpha
+    (opacity x 2 pi / sqrt(det conic)): what a view's weights are divided by to give the share it shows."""
+    det = conic[:, 0] * conic[:, 2] - conic[:, 1] ** 2
+    return np.minimum(opacity, MAX_ALPHA) * 2.0 * np.pi / np.sqrt(np.maximum(det, 1e-12))
 
 
 def shown_share(splats: Splats, camera: Camera) -> np.ndarray:
@@ -157,15 +162,11 @@ class AvatarViews:
         ``(P, N)`` stack of masks gives ``(P, N, 2)`` from one composite per view (where two parts' pixels overlap,
         the later part's)."""
         stack = np.atleast_2d(np.asarray(members, dtype=bool))
+        alone = [self.splats.subset(np.flatnonzero(m)) for m in stack]
         votes = np.zeros((len(stack), len(self.splats.means), 2), dtype=np.float64)
         for camera in self.cameras:
-            drawn = np.stack(
-                [
-                    render(self.splats.subset(np.flatnonzero(m)), camera, background=(0.0, 0.0, 0.0), backend="cpu").alpha
-                    >= coverage
-                    for m in stack
-                ]
-            )
+            black = (0.0, 0.0, 0.0)
+            drawn = np.stack([render(part, camera, background=black, backend="cpu").alpha >= coverage for part in alone])
             shares = footprint_votes(self.splats, camera, drawn)
             total = shares.sum(axis=1)
             votes[:, :, 1] += shares[:, 1:].T
