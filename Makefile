@@ -38,7 +38,8 @@ chromium:
 		else echo "chromium is missing: install it (e.g. sudo apt-get install chromium) for the viewer's browser test"; fi; }
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/render.py

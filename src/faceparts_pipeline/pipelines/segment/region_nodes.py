@@ -36,6 +36,8 @@ from faceparts_pipeline.regions.settings import find_regions_from_params
 from faceparts_pipeline.rig import Rig
 
 log = logging.getLogger(__name__)
+
+
 def find_avatar_regions(
     point_cloud: pd.DataFrame, rig: Rig | None, params: Mapping[str, Any] | None = None
 ) -> tuple[pd.DataFrame, pd.DataFrame, PILImage.Image]:

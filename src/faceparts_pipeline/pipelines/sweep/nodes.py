@@ -75,8 +75,17 @@ def sweep_cells(
         channels = result.model.label(PointInputs.build(xyz, model_config))
         for j, cell in enumerate(cells):
             grouped = group_segments(
-                world, channels, cell.segment, region_of, binding=binding, faces=faces, vertices=vertices, colours=colours,
-                opacity=opacity, shown=shown, elongation=splat_elongation,
+                world,
+                channels,
+                cell.segment,
+                region_of,
+                binding=binding,
+                faces=faces,
+                vertices=vertices,
+                colours=colours,
+                opacity=opacity,
+                shown=shown,
+                elongation=splat_elongation,
                 coverage_votes=None if face is None else face.coverage_votes,
             )
             segments = segment_ids(grouped.channel, grouped.cluster)
