@@ -164,9 +164,8 @@ class AvatarViews:
         stack = np.atleast_2d(np.asarray(members, dtype=bool))
         alone = [self.splats.subset(np.flatnonzero(m)) for m in stack]
         votes = np.zeros((len(stack), len(self.splats.means), 2), dtype=np.float64)
-        for camera in self.cameras:
-            black = (0.0, 0.0, 0.0)
-            drawn = np.stack([render(part, camera, background=black, backend="cpu").alpha >= coverage for part in alone])
+        for camera in self.cameras:  # alpha only: the background colour does not matter
+            drawn = np.stack([render(part, camera, backend="cpu").alpha >= coverage for part in alone])
             shares = footprint_votes(self.splats, camera, drawn)
             total = shares.sum(axis=1)
             votes[:, :, 1] += shares[:, 1:].T

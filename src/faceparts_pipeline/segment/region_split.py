@@ -148,16 +148,14 @@ def fill_by_footprint(
     channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
     positions = np.asarray(positions, dtype=np.float64)
     parts = [part for part in settings.fill_parts if part in named]
+    segment_of = {part: (channels == c) & (clusters == k) for part, (c, k) in named.items()}
     if elongation is not None and len(elongation) == len(channels):
-        stranded = {
-            p for p in parts if np.median(elongation[(channels == named[p][0]) & (clusters == named[p][1])]) >= min_elongation
-        }
+        stranded = {p for p in parts if np.median(elongation[segment_of[p]]) >= min_elongation}
         if stranded:
             log.info("no fill-in for %s: drawn with strands", sorted(stranded))
         parts = [p for p in parts if p not in stranded]
     if not parts:
         return channels, clusters
-    segment_of = {part: (channels == c) & (clusters == k) for part, (c, k) in named.items()}
     taken = np.any(list(segment_of.values()), axis=0)  # what a named part holds stays there
     votes = coverage_votes(np.stack([segment_of[part] for part in parts]), settings.fill_coverage)  # one pass for all
     for part, part_votes in zip(parts, votes, strict=True):
