@@ -75,10 +75,14 @@ def build_catalog(
     region_names: dict[str, str],
     strand_parts: list[str],
     min_elongation: float,
+    made_as: np.ndarray | None = None,
+    hair_only_grown: bool = False,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Segments table and the segments' (local) Gaussians with ``segment_id``; noise is dropped.
 
     ``regions`` is the face region of every Gaussian (None: the avatar has none, every segment is ``segment``).
+    ``made_as`` is the part each Gaussian's segment was made as ('' where clustering made it): such a segment keeps
+    that name. With ``hair_only_grown`` (hair parts grown from their zones) no other segment is named a strand part.
     """
     avatar = local.attrs.get(gt.ATTR_AVATAR, "")
     keep = clusters != NOISE
@@ -100,13 +104,21 @@ def build_catalog(
         median_stretch = float(np.median(stretch[members]))
         strands = looks_like_strands(channel, stretch[members], skin, min_elongation)
         p = xyz[members]
+        made = "" if made_as is None else str(made_as[members[0]])
+        if made:
+            name = made
+        elif hair_only_grown:
+            names = {r: n for r, n in region_names.items() if n not in strand_parts}
+            name = semantic_name(fractions, strands, names, set(strand_parts))
+        else:
+            name = semantic_name(fractions, strands, region_names, set(strand_parts))
         rows.append(
             {
                 "segment_id": key,
                 "avatar": avatar,
                 "channel": channel,
                 "cluster": cluster,
-                "name": semantic_name(fractions, strands, region_names, set(strand_parts)),
+                "name": name,
                 "count": len(members),
                 **dict(zip(["centroid_x", "centroid_y", "centroid_z"], p.mean(axis=0).tolist(), strict=True)),
                 **dict(zip(["min_x", "min_y", "min_z"], p.min(axis=0).tolist(), strict=True)),
@@ -123,6 +135,14 @@ def build_catalog(
     gaussians.insert(0, "segment_id", keys[keep].astype(str))
     gaussians.attrs = dict(local.attrs)
     return segments, gaussians.reset_index(drop=True)
+
+
+def gaussian_names(channels: np.ndarray, clusters: np.ndarray, segments: pd.DataFrame) -> np.ndarray:
+    """The name of every Gaussian's segment ('' for dropped noise): what ``swap --segments <name>`` takes it as."""
+    name_of = dict(zip(segments["segment_id"], segments["name"], strict=True))
+    return np.array(
+        [name_of.get(segment_key(c, k), "") if k != NOISE else "" for c, k in zip(channels, clusters, strict=True)], dtype=object
+    )
 
 
 def segment_table(gaussians: pd.DataFrame, segment_id: str) -> pd.DataFrame:

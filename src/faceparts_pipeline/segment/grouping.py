@@ -13,10 +13,12 @@ from typing import Any
 import numpy as np
 
 from faceparts_pipeline.segment.cluster import cluster_channels, clustering_options
+from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts
 from faceparts_pipeline.segment.region_split import (
     SplitSettings,
     fill_by_footprint,
     hair_by_regions,
+    hair_segment_of,
     part_names,
     split_parts,
 )
@@ -32,6 +34,9 @@ class Grouping:
     eps: dict[int, float]  # the eps each channel was clustered with (NaN where none applies)
     method: str
     noise: str
+    # the part each Gaussian's segment was made as ('' where clustering made it): region parts and grown hair parts
+    part: np.ndarray | None = None
+    grown: bool = False  # hair parts were grown (then only a grown segment is named a hair part)
 
 
 def split_settings(split: Mapping[str, Any], min_size: int) -> SplitSettings:
@@ -95,6 +100,25 @@ def _fill_in_settings(fill: dict[str, Any]) -> dict[str, Any]:
     return {"fill_parts": tuple(parts) if enabled else (), "fill_coverage": float(coverage), "fill_near": float(near)}
 
 
+def grow_settings(grow: Mapping[str, Any]) -> HairSettings | None:
+    """The ``segment.split.grow`` block as :class:`HairSettings` (None where off); errors name the parameter."""
+    unknown = set(grow) - {"enabled", "contrast", "parts"}
+    if unknown:
+        raise ValueError(f"segment parameter 'split.grow': unknown key(s) {sorted(unknown)}; expected enabled, contrast, parts")
+    enabled = grow.get("enabled", False)
+    if not isinstance(enabled, bool):
+        raise ValueError(f"segment parameter 'split.grow.enabled': expected true or false, found {enabled!r}")
+    if not enabled:
+        return None
+    contrast = grow.get("contrast", HairSettings.contrast)
+    if isinstance(contrast, bool) or not isinstance(contrast, int | float) or not contrast > 0:
+        raise ValueError(f"segment parameter 'split.grow.contrast': expected CIELAB units > 0, found {contrast!r}")
+    parts = grow.get("parts", HairSettings.parts)
+    if isinstance(parts, str) or not all(isinstance(p, str) for p in parts):
+        raise ValueError(f"segment parameter 'split.grow.parts': expected a list of part names, found {parts!r}")
+    return HairSettings(contrast=float(contrast), parts=tuple(parts))
+
+
 def seen_opacity(
     opacity: np.ndarray, shown: np.ndarray, elongation: np.ndarray | None = None, min_elongation: float = 2.0
 ) -> np.ndarray:
@@ -154,6 +178,7 @@ def group_segments(
             raise ValueError(f"segment parameter 'split.strand_seen': expected true or false, found {seen!r}")
         if seen and opacity is not None and shown is not None:
             opacity = seen_opacity(opacity, shown, elongation, float(semantic.get("min_elongation", 2.0)))
+        grow = grow_settings(dict(split.get("grow") or {}))
         channel, cluster, named = split_parts(
             channel,
             cluster,
@@ -163,10 +188,19 @@ def group_segments(
             colours,
             opacity,
         )
-        if settings.hair:
-            channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours)
+        if settings.hair and (np.asarray(regions).astype(str) == "scalp").any():
+            named["hair"] = hair_segment_of(channel, cluster, regions)
+            channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours, hair_segment=named["hair"])
+        if grow is not None and colours is not None and opacity is not None:
+            channel, cluster, unlike = extend_parts(channel, cluster, named, world, colours, opacity, shown, regions, grow)
+            named = {p: key for p, key in named.items() if p not in unlike}
         if settings.fill_parts and coverage_votes is not None:
             channel, cluster = fill_by_footprint(
                 channel, cluster, named, world, coverage_votes, settings, elongation, float(semantic.get("min_elongation", 2.0))
             )
+        part = np.full(len(channel), "", dtype=object)
+        for name, (c, k) in named.items():
+            part[(channel == c) & (cluster == k)] = name
+        noise = result.was_noise.astype(bool)
+        return Grouping(channel, cluster, noise, dict(result.eps), options["method"], options["noise"], part, grow is not None)
     return Grouping(channel, cluster, result.was_noise.astype(bool), dict(result.eps), options["method"], options["noise"])

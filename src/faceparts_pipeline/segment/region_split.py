@@ -85,6 +85,7 @@ def split_parts(
     settings: SplitSettings,
     colours: np.ndarray | None = None,
     opacity: np.ndarray | None = None,
+    exclude: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[int, int]]]:
     """New ``(channel, cluster)`` per Gaussian and the ``(channel, cluster)`` of each part made: each split part's
     region becomes one segment of its own.
@@ -94,6 +95,7 @@ def split_parts(
     dropped noise stays dropped. Given ``colours`` (RGB per Gaussian), strand parts keep only Gaussians
     darker than the skin (``settings.strand_darker``): a chin's skin in a non-skin channel stays skin. Given
     ``opacity`` (0..1 per Gaussian), they keep only those at least ``settings.strand_min_opacity`` opaque.
+    ``exclude`` marks Gaussians no region part takes (those a hair part grew into).
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
@@ -106,6 +108,8 @@ def split_parts(
     next_id = {int(c): int(clusters[channels == c].max(initial=NOISE)) + 1 for c in np.unique(channels)}
     for part in settings.parts:
         take = (parts == part) & (clusters != NOISE)
+        if exclude is not None:
+            take &= ~exclude
         if part in strand_parts and skin is not None:
             take &= channels != skin
         if part in strand_parts and dark is not None:
@@ -185,6 +189,13 @@ def part_names(regions: np.ndarray | None, region_names: dict[str, str]) -> np.n
     return np.array([region_names.get(str(r), "") for r in regions], dtype=object)
 
 
+def hair_segment_of(channels: np.ndarray, clusters: np.ndarray, regions: np.ndarray, scalp: str = "scalp") -> tuple[int, int]:
+    """The ``(channel, cluster)`` holding most of the scalp region's Gaussians (the hair segment before its clean-up)."""
+    on_scalp = (np.asarray(regions).astype(str) == scalp) & (np.asarray(clusters) != NOISE)
+    pairs, counts = np.unique(np.stack([channels[on_scalp], clusters[on_scalp]], axis=1), axis=0, return_counts=True)
+    return int(pairs[np.argmax(counts)][0]), int(pairs[np.argmax(counts)][1])
+
+
 def hair_by_regions(
     channels: np.ndarray,
     clusters: np.ndarray,
@@ -193,6 +204,7 @@ def hair_by_regions(
     shown: np.ndarray | None = None,
     colours: np.ndarray | None = None,
     scalp: str = "scalp",
+    hair_segment: tuple[int, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """New ``(channel, cluster)``: the hair segment cleaned along the face regions (a departure from the paper).
 
@@ -202,14 +214,14 @@ def hair_by_regions(
     the face's own regions (``settings.hair_never_in``), and those off the scalp that are not darker than the
     skin by ``settings.hair_darker``, leave it for one segment of their own; every scalp Gaussian that some
     view shows (``shown`` >= ``settings.hair_min_shown``: on the outside, not the skin under the hair) joins it.
+    ``hair_segment`` names the hair segment where it is known (the grown hair part).
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     regions = np.asarray(regions).astype(str)
     on_scalp = (regions == scalp) & (clusters != NOISE)
     if len(regions) != len(channels) or not on_scalp.any():
         return channels.copy(), clusters.copy()
-    pairs, counts = np.unique(np.stack([channels[on_scalp], clusters[on_scalp]], axis=1), axis=0, return_counts=True)
-    hair_channel, hair_cluster = (int(v) for v in pairs[np.argmax(counts)])
+    hair_channel, hair_cluster = hair_segment or hair_segment_of(channels, clusters, regions, scalp)
     hair = (channels == hair_channel) & (clusters == hair_cluster)
     leave = hair & np.isin(regions, list(settings.hair_never_in))
     if colours is not None and settings.hair_darker is not None and len(colours) == len(regions):

@@ -15,7 +15,7 @@ from faceparts_pipeline.render.framing import cameras_from_params
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid
 from faceparts_pipeline.render.visibility import avatar_shown_share, face_views
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.segment.catalog import build_catalog, elongation
+from faceparts_pipeline.segment.catalog import build_catalog, elongation, gaussian_names
 from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS
@@ -96,6 +96,9 @@ def cluster_segments(
     )
     out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
     out["eps"] = out["channel"].map(grouped.eps).astype("float64")
+    if grouped.part is not None:  # what each segment was made as; with grown hair, only those are hair parts
+        out["part"] = pd.Series(grouped.part, dtype="string").fillna("")
+        out["grown"] = grouped.grown
     return out
 
 
@@ -124,6 +127,8 @@ def catalog_segments(
         semantic["regions"],
         semantic["strand_parts"],
         float(semantic["min_elongation"]),
+        made_as=clusters["part"].astype(str).to_numpy() if "part" in clusters.columns else None,
+        hair_only_grown=bool(clusters["grown"].any()) if "grown" in clusters.columns else False,
     )
     keep = clusters["cluster"].to_numpy() != NOISE
     world = global_gaussians[keep].drop(columns=[gt.BINDING], errors="ignore").reset_index(drop=True)
@@ -138,18 +143,22 @@ def catalog_segments(
     return segments, members, plys
 
 
-def score_segmentation(clusters: pd.DataFrame, ground_truth: pd.DataFrame) -> dict[str, Any]:
-    """ARI of channels and segments against the true parts, best-match IoU per part."""
+def score_segmentation(clusters: pd.DataFrame, segments: pd.DataFrame, ground_truth: pd.DataFrame) -> dict[str, Any]:
+    """ARI of channels and segments against the true parts, best-match IoU per part, and per part the IoU of the
+    segments named like it (what a swap takes) with the hair parts named where the truth has none."""
     if len(clusters) != len(ground_truth):
         raise ValueError(f"ground truth has {len(ground_truth)} rows for {len(clusters)} Gaussians")
+    channels, cluster = clusters["channel"].to_numpy(), clusters["cluster"].to_numpy()
     scores = segmentation_scores(
-        clusters["channel"].to_numpy(), clusters["cluster"].to_numpy(), ground_truth["part"].astype(str).to_numpy()
+        channels, cluster, ground_truth["part"].astype(str).to_numpy(), gaussian_names(channels, cluster, segments)
     )
     log.info(
-        "ari_channels %.3f ari_segments %.3f best_iou %s",
+        "ari_channels %.3f ari_segments %.3f best_iou %s named_iou %s named_without_truth %s",
         scores["ari_channels"],
         scores["ari_segments"],
         {k: round(v, 3) for k, v in scores["best_iou"].items()},
+        {k: round(v, 3) for k, v in scores["named_iou"].items()},
+        scores["named_without_truth"],
     )
     return scores
 
@@ -186,6 +195,10 @@ def segment_metrics(
         metrics["ari_segments"] = {"value": scores["ari_segments"], "step": 0}
         for part, iou in scores["best_iou"].items():
             metrics[f"best_iou_{part}"] = {"value": float(iou), "step": 0}
+        for part, iou in scores.get("named_iou", {}).items():
+            metrics[f"named_iou_{part}"] = {"value": float(iou), "step": 0}
+        for part, count in scores.get("named_without_truth", {}).items():
+            metrics[f"named_without_truth_{part}"] = {"value": float(count), "step": 0}
     return metrics
 
 

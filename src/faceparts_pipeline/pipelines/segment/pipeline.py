@@ -42,7 +42,8 @@ def _template(with_scores: bool) -> Pipeline:
     ]
     metric_inputs = ["training_history", "clusters", "segments", "region_scores"]
     if with_scores:
-        steps.append(node(nodes.score_segmentation, ["clusters", "ground_truth"], "segmentation_scores", name="score"))
+        scored = node(nodes.score_segmentation, ["clusters", "segments", "ground_truth"], "segmentation_scores", name="score")
+        steps.append(scored)
         metric_inputs.append("segmentation_scores")
     steps.append(node(nodes.segment_metrics, metric_inputs, "segment_metrics", name="metrics"))
     return Pipeline(steps)

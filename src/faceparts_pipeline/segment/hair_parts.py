@@ -1,0 +1,165 @@
+"""Facial-hair parts that follow the hair: zones seed and name them, the hair's own look says where they end.
+
+A departure from the paper, which names the segments clustering finds. On real heads a mustache, a goatee or a
+thick brow runs on over the surface past its landmark zone (over the lip, down the neck, up into the hairline), so a
+zone that cuts a part cuts it short. Here what a zone cut out (:func:`~faceparts_pipeline.segment.region_split.split_parts`)
+only seeds the part, which grows on through the Gaussians that look like it, and a part is named only where it
+differs in look from the skin.
+
+Looks are compared in CIELAB as a Gaussian *shows* over the skin: its colour composited at the opacity it is seen
+with, so a faint dark shading splat looks nearly like skin and an opaque strand like itself.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from faceparts_pipeline.segment.cluster import NOISE
+
+log = logging.getLogger(__name__)
+
+HAIR_PARTS = ("hair", "left_eyebrow", "right_eyebrow", "mustache", "beard")  # named only where they look unlike skin
+SKIN_REFERENCE = ("nose", "forehead", "left_cheek", "right_cheek")  # skin a beard or a fringe leaves mostly bare
+NEVER_HAIR = ("left_eye", "right_eye")  # lashes and irises are the eye's
+REFERENCE_ZONES = {"skin": SKIN_REFERENCE, "clothing": ("clothing",), "lips": ("lips",)}  # what hair is told from
+
+
+@dataclass(frozen=True)
+class HairSettings:
+    """What a part must look like, and how it grows."""
+
+    contrast: float = 10.0  # CIELAB units from the skin's look that a hair part, and what it grows into, must reach
+    parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "mustache", "beard")  # the parts that grow on
+    neighbours: int = 6  # each Gaussian is joined to this many nearest look-alikes ...
+    reach: float = 8.0  # ... no farther than this many of the avatar's median spacings
+    min_seen: float = 0.1  # Gaussians no view shows this much of (inner surfaces) are never taken
+
+
+def lab(colours: np.ndarray) -> np.ndarray:
+    """sRGB in [0, 1] -> CIELAB (D65), by OpenCV's conversion."""
+    rgb = np.clip(np.asarray(colours, dtype=np.float32), 0.0, 1.0).reshape(-1, 1, 3)
+    return cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab).reshape(-1, 3).astype(np.float64)
+
+
+def spacing(positions: np.ndarray) -> float:
+    """The avatar's own spacing: the median distance from a Gaussian to its nearest neighbour."""
+    distance, _ = cKDTree(positions).query(positions, k=2)
+    return float(np.median(distance[:, 1]))
+
+
+def _reach_graph(positions: np.ndarray, members: np.ndarray, neighbours: int, cap: float) -> csr_matrix:
+    """Symmetric graph joining each member to its ``neighbours`` nearest members (no farther than ``cap``), weighted
+    by distance: it follows the hair's own density, dense lips and sparse brows alike."""
+    points = positions[members]
+    n = len(members)
+    k = min(neighbours + 1, n)
+    distance, index = cKDTree(points).query(points, k=k, distance_upper_bound=cap)
+    rows = np.repeat(np.arange(n), k - 1)
+    cols, d = index[:, 1:].ravel(), distance[:, 1:].ravel()
+    ok = np.isfinite(d)
+    rows, cols, d = rows[ok], cols[ok], np.maximum(d[ok], 1e-9)
+    graph = coo_matrix((d, (rows, cols)), shape=(n, n)).tocsr()  # one entry per (i, j): kNN lists hold no repeats
+    return graph.maximum(graph.T)
+
+
+def seen_colour(colours: np.ndarray, seen: np.ndarray, skin: np.ndarray) -> np.ndarray:
+    """The CIELAB colour each Gaussian shows over the skin: its own colour composited at its seen opacity."""
+    alpha = np.clip(np.asarray(seen, dtype=np.float64), 0.0, 1.0)[:, None]
+    return alpha * lab(colours) + (1.0 - alpha) * skin
+
+
+def reference_looks(shows: np.ndarray, regions: np.ndarray) -> dict[str, np.ndarray]:
+    """The median shown colour of what hair is told apart from: skin, clothing, lips (those the head has)."""
+    return {
+        name: np.median(shows[np.isin(regions, z)], axis=0) for name, z in REFERENCE_ZONES.items() if np.isin(regions, z).any()
+    }
+
+
+def extend_parts(
+    channels: np.ndarray,
+    clusters: np.ndarray,
+    named: Mapping[str, tuple[int, int]],
+    positions: np.ndarray,
+    colours: np.ndarray,
+    seen: np.ndarray,
+    shown: np.ndarray | None,
+    regions: np.ndarray,
+    settings: HairSettings = HairSettings(),
+) -> tuple[np.ndarray, np.ndarray, set[str]]:
+    """New ``(channel, cluster)``: each facial-hair part that its zone cut out grows on along the surface through the
+    Gaussians that look like it, wherever they lie; and the parts that do not differ in look from the skin.
+
+    A part's look is the median colour its Gaussians show over the skin (``seen`` opacity); a Gaussian looks like it
+    when it is nearer to that than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
+    they reach by nearest part along the reach graph (so a drooping mustache meeting a goatee splits where they meet);
+    they take from the lips and from the hair off the scalp (a mustache over the lip, a thick brow clustered into the
+    hairline), never from the eyes or another facial-hair part. A hair part (the hair too) whose look lies nearer than
+    ``settings.contrast`` (CIELAB) to the skin's is returned among the unlike ones: shading or a bald scalp, not hair.
+    """
+    channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
+    positions = np.asarray(positions, dtype=np.float64)
+    regions = np.asarray(regions).astype(str)
+    grown = [p for p in settings.parts if p in named]
+    if not [p for p in named if p in HAIR_PARTS]:
+        return channels, clusters, set()
+    skin_zone = np.isin(regions, SKIN_REFERENCE) if np.isin(regions, SKIN_REFERENCE).any() else regions == "skin"
+    if not skin_zone.any():
+        return channels, clusters, set()
+    skin = np.median(lab(colours)[skin_zone], axis=0)
+    shows = seen_colour(colours, seen, skin)
+    references = reference_looks(shows, regions)
+    to_reference = np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0)
+    unlike_skin = np.linalg.norm(shows - skin, axis=1) >= settings.contrast  # a Gaussian differs from the skin as a part must
+    member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
+    facial = np.any([member_of[p] for p in grown], axis=0) if grown else np.zeros(len(regions), dtype=bool)
+    open_to = (clusters != NOISE) & ~np.isin(regions, NEVER_HAIR) & ~facial
+    for p, members in member_of.items():  # other named parts keep theirs, but for the lips and the hair off the scalp
+        if p == "lips":
+            continue
+        if p == "hair":
+            open_to &= ~(members & (regions == "scalp"))
+            continue
+        if p not in grown:
+            open_to &= ~members
+    if shown is not None:
+        open_to &= np.asarray(shown) >= settings.min_seen
+    reach = settings.reach * spacing(positions)
+    weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)
+    core = {  # the look a part shows: its shown colours weighted by how much each is seen
+        p: np.average(shows[member_of[p]], axis=0, weights=weight[member_of[p]])
+        for p in named
+        if p in HAIR_PARTS and member_of[p].any()
+    }
+    unlike = {p for p, look in core.items() if np.linalg.norm(look - skin) < settings.contrast}
+    distance = np.full((len(grown), len(positions)), np.inf)
+    for i, p in enumerate(grown):
+        if p in unlike:
+            continue
+        looks_like = open_to & unlike_skin & (np.linalg.norm(shows - core[p], axis=1) < to_reference)
+        nodes = np.flatnonzero(looks_like | member_of[p])
+        graph = _reach_graph(positions, nodes, settings.neighbours, reach)
+        distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
+    if "hair" in named and "hair" not in unlike:  # the hair contests what it holds off the scalp, from the scalp
+        hair = np.flatnonzero(member_of["hair"])
+        graph = _reach_graph(positions, hair, settings.neighbours, reach)
+        sources = np.flatnonzero(regions[hair] == "scalp")
+        if len(sources):
+            hair_distance = np.full(len(positions), np.inf)
+            hair_distance[hair] = dijkstra(graph, directed=False, indices=sources, min_only=True)
+            distance = np.vstack([distance, hair_distance])
+    joins = np.isfinite(distance[: len(grown)]).any(axis=0) & open_to
+    nearest = np.argmin(distance, axis=0)
+    for i, p in enumerate(grown):
+        take = joins & (nearest == i)
+        channels[take], clusters[take] = named[p]
+        if take.any():
+            log.info("%s grows on by %d Gaussians that look like it", p, int(take.sum()))
+    return channels, clusters, unlike

@@ -1,0 +1,86 @@
+"""Facial-hair parts that follow the hair: a zone seeds a part, the part's look says where it ends."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from faceparts_pipeline.segment.grouping import grow_settings
+from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, seen_colour
+
+SKIN_RGB = (0.85, 0.68, 0.58)
+HAIR_RGB = (0.12, 0.08, 0.06)
+LIPS_RGB = (0.75, 0.40, 0.40)
+
+
+def _face(droop: bool = True, shaved: bool = False):
+    """A flat 'face' on a 1 mm grid: a nose / cheek skin patch, lips, and a mustache whose zone is a strip above the
+    lips; the mustache droops on below the strip past the mouth corners (into the beard zone) when ``droop``."""
+    xs, ys = np.meshgrid(np.arange(60) * 1e-3, np.arange(60) * 1e-3)
+    positions = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], axis=1)
+    x, y = xs.ravel() * 1e3, ys.ravel() * 1e3
+    regions = np.full(len(positions), "skin", dtype=object)
+    regions[y >= 40] = "nose"
+    regions[(y >= 30) & (y < 36) & (x >= 15) & (x < 45)] = "mustache_zone"
+    regions[(y >= 24) & (y < 30) & (x >= 20) & (x < 40)] = "lips"
+    regions[y < 24] = "beard_zone"
+    colours = np.tile(SKIN_RGB, (len(positions), 1))
+    colours[regions == "lips"] = LIPS_RGB
+    mustache = (regions == "mustache_zone") & (y < 34)
+    if droop:  # the tails run down beside the lips, out of the zone, to y = 14
+        mustache |= (y >= 14) & (y < 34) & (((x >= 15) & (x < 19)) | ((x >= 41) & (x < 45)))
+    if not shaved:
+        colours[mustache] = HAIR_RGB
+    rng = np.random.default_rng(0)
+    colours = np.clip(colours + rng.normal(0, 0.01, colours.shape), 0, 1)
+    return positions, colours, regions, mustache
+
+
+def _zone_cut(regions, colours):
+    """What the zone split makes: the mustache zone's dark Gaussians as one segment (channel 1), lips (channel 2)."""
+    channels = np.zeros(len(regions), dtype=np.int32)
+    clusters = np.zeros(len(regions), dtype=np.int32)
+    dark = colours.mean(axis=1) < 0.4
+    channels[(regions == "mustache_zone") & dark] = 1
+    channels[regions == "lips"] = 2
+    return channels, clusters, {"mustache": (1, 0), "lips": (2, 0)}
+
+
+def test_a_mustache_that_droops_out_of_its_zone_stays_one_part_and_leaves_the_lips_alone():
+    positions, colours, regions, truth = _face(droop=True)
+    channels, clusters, named = _zone_cut(regions, colours)
+    cut = (channels == 1) & (clusters == 0)
+    assert cut.sum() < 0.7 * truth.sum()  # the zone alone cuts the tails off
+    out_channels, out_clusters, unlike = extend_parts(
+        channels, clusters, named, positions, colours, np.ones(len(positions)), None, regions
+    )
+    mustache = (out_channels == 1) & (out_clusters == 0)
+    assert not unlike
+    assert (mustache == truth).all(), f"{int((mustache & ~truth).sum())} too many, {int((truth & ~mustache).sum())} missing"
+    assert ((out_channels == 2) == (regions == "lips")).all()  # lips stay lips
+
+
+def test_a_clean_shaven_lip_and_faint_shading_name_no_mustache():
+    positions, colours, regions, _ = _face(shaved=True)
+    shade = (regions == "mustache_zone") & (np.arange(len(regions)) % 3 == 0)
+    colours[shade] = HAIR_RGB  # dark but faint (seen at 0.1): shading, not hair
+    seen = np.where(shade, 0.1, 1.0)
+    channels, clusters, named = _zone_cut(regions, colours)
+    out_channels, _, unlike = extend_parts(channels, clusters, named, positions, colours, seen, None, regions)
+    assert unlike == {"mustache"}
+    assert (out_channels == channels).all()  # nothing grew
+
+
+def test_looks_are_compared_as_shown_over_the_skin():
+    skin = lab(np.array([SKIN_RGB]))[0]
+    shown = seen_colour(np.array([HAIR_RGB, HAIR_RGB]), np.array([1.0, 0.0]), skin)
+    assert np.linalg.norm(shown[0] - skin) > 40 and np.allclose(shown[1], skin)
+
+
+def test_grow_settings_name_the_parameter_and_what_was_expected():
+    assert grow_settings({}) is None and grow_settings({"enabled": False}) is None
+    assert grow_settings({"enabled": True, "contrast": 12}) == HairSettings(contrast=12.0)
+    with pytest.raises(ValueError, match=r"'split.grow.contrast': expected CIELAB units > 0, found -1"):
+        grow_settings({"enabled": True, "contrast": -1})
+    with pytest.raises(ValueError, match=r"'split.grow': unknown key\(s\) \['reach'\]"):
+        grow_settings({"enabled": True, "reach": 3})
