@@ -87,6 +87,15 @@ segment:
     # brow: p2-1's brows 0.68 / 0.65 -> 0.73 / 0.72, nyx's 0.59 / 0.69 -> 0.57 / 0.67 (against the first ground truth,
     # before its brow tails were mended). false = raw opacity
     strand_seen: true
+    # DEPARTURE (issue 25): zones seed and name, they do not cut. The `parts` grow on from
+    # what their zone cut out, over the surface, through the Gaussians that look like them (nearer to the part's look
+    # than to the skin's, the clothing's and the lips'; at least `contrast` CIELAB units from the skin), taking from
+    # the lips and the hair off the scalp; a hair part (the hair too) whose look is nearer than `contrast` to the skin
+    # is no hair part (shading, a bald scalp). Only segments made as a part carry a hair part's name.
+    grow:
+      enabled: true
+      contrast: 10.0
+      parts: [mustache, beard]  # the brows' fill-in does better on LAM brows (nyx's right brow 0.77 vs 0.54 grown)
     # DEPARTURE (issue 13): the hair segment (the one holding most of the scalp region) is cleaned along the regions.
     # Over the surface it runs from the hairline down the face's dark lines (LAM's nostrils, lids, jaw ink), and the
     # hair's light strands and highlights fall in the skin's channels: its Gaussians in `never_in` and those off the
@@ -101,14 +110,6 @@ segment:
     # Brows 0.62 / 0.67 -> 0.80 / 0.75 (nyx), 0.71 / 0.70 -> 0.74 / 0.77 (p2-1); coverage 0.25-0.45 and near 4-9 mm all
     # >= 0.70; on p2-1's goatee (mostly jaw hatching) it adds the hatching's neighbours (0.30 -> 0.29), so not listed.
     # enabled: false = off
-    # DEPARTURE (issue 25): zones seed and name, they do not cut. The mustache, the beard and each brow grow on from
-    # what their zone cut out, over the surface, through the Gaussians that look like them (nearer to the part's look
-    # than to the skin's, the clothing's and the lips'; at least `contrast` CIELAB units from the skin), taking from
-    # the lips and the hair off the scalp; a hair part (the hair too) whose look is nearer than `contrast` to the skin
-    # is no hair part (shading, a bald scalp). Only segments made as a part carry a hair part's name.
-    grow:
-      enabled: true
-      contrast: 10.0
     fill_in:
       enabled: true
       parts: [left_eyebrow, right_eyebrow]

@@ -37,7 +37,7 @@ class HairSettings:
     """What a part must look like, and how it grows."""
 
     contrast: float = 10.0  # CIELAB units from the skin's look that a hair part, and what it grows into, must reach
-    parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "mustache", "beard")  # the parts that grow on
+    parts: tuple[str, ...] = ("mustache", "beard")  # the parts that grow on
     neighbours: int = 6  # each Gaussian is joined to this many nearest look-alikes ...
     reach: float = 8.0  # ... no farther than this many of the avatar's median spacings
     min_seen: float = 0.1  # Gaussians no view shows this much of (inner surfaces) are never taken
