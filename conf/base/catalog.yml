@@ -225,6 +225,21 @@ sweep_table:  # each avatar's best cell per clustering variant, with its per-par
     type: text.TextDataset
     filepath: ${_root}/08_reporting/sweep/best_by_variant.md
 
+# --- testbed: facial-hair styles grown on heads (each variant an avatar "<head>__<style>[_<colour>]" written
+# through the "{avatar}.point_cloud" / ".rig" / ".ground_truth" patterns above, under 01_raw/avatars/)
+"{avatar}.face_landmarks":  # MediaPipe's 478 landmarks lifted onto the neutral head: where the styles are placed
+  type: pandas.ParquetDataset
+  filepath: ${_root}/02_intermediate/{avatar}/face_landmarks.parquet
+
+testbed_sheet:
+  type: faceparts_pipeline.datasets.ImageDataset
+  filepath: ${_root}/08_reporting/testbed/catalogue.png
+
+testbed_catalogue:  # variant -> head, style, colour, seed, changed Gaussians per label, parts of its truth
+  type: json.JSONDataset
+  filepath: ${_root}/08_reporting/testbed/catalogue.json
+  save_args: {indent: 1, sort_keys: true}
+
 # --- evaluate (paper Table 1): renders of this run, readings and scores versioned -------------
 evaluation_plan:
   type: json.JSONDataset

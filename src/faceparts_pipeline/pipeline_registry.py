@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from kedro.pipeline import Pipeline
 
-from faceparts_pipeline.pipelines import evaluate, segment, swap, sweep, synthesize
+from faceparts_pipeline.pipelines import evaluate, segment, swap, sweep, synthesize, testbed
 from faceparts_pipeline.project_config import configured_avatar_ids, data_exists, data_root, demo_avatar_ids, load_parameters
 
 
@@ -27,6 +27,8 @@ def register_pipelines() -> dict[str, Pipeline]:
     grid = sweep.create_pipeline(list(swept), scored | {a for a in swept if has_truth(a)})
     evaluated = (params.get("evaluate") or {}).get("avatars") or avatars
     scoring = evaluate.create_pipeline(list(evaluated))
+    bed = params.get("testbed") or {}
+    grown = testbed.create_pipeline(list(bed.get("heads") or demo), list(bed.get("variants") or []))
     return {
         "__default__": synth + seg + transfer + scoring,
         "synthesize": synth,
@@ -34,4 +36,5 @@ def register_pipelines() -> dict[str, Pipeline]:
         "swap": transfer,
         "sweep": grid,
         "evaluate": scoring,
+        "testbed": grown,
     }

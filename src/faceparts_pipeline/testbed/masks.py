@@ -1,0 +1,109 @@
+"""Style masks on the head: signed distances to landmark polygons on a chart of the face, with a soft, noisy edge.
+
+The chart unrolls the head around its vertical axis (the head frame's ``up`` through its centre): ``u`` is the
+angle from the face's front times :data:`CHART_RADIUS` and ``v`` the height, both in head sizes, so a polygon
+drawn between landmarks wraps round the jaw to the ears as a beard does, and a point under the chin lies below
+the chin. Only the outer layer of the allowed Gaussians counts (the inside of the mouth, the neck under the chin's
+shadow and the body under the clothes are not the surface hair grows on).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib.path import Path as PolygonPath
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.regions.landmarks import FaceLandmarker, detect_landmarks, region_cameras, render_neutral
+from faceparts_pipeline.regions.lift import gaussian_surface, lift_landmarks, mesh_surface
+from faceparts_pipeline.render.framing import HeadFrame, head_frame
+from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.testbed.catalogue import Polygon
+
+CHART_RADIUS = 0.42  # head sizes: about the head's half depth, so chart distances near the face are surface distances
+OUTER_CELL = 0.02  # head sizes: the chart cells the outer layer is measured in
+OUTER_DEPTH = 0.035  # head sizes: how far below the outermost allowed Gaussian of its cell a Gaussian still counts
+
+
+def chart(points: np.ndarray, frame: HeadFrame) -> np.ndarray:
+    """``(N, 3)`` points -> ``(N, 2)`` chart coordinates ``(u, v)`` in head sizes (``u`` > 0 on the avatar's left)."""
+    rel = np.asarray(points, dtype=np.float64) - frame.centre
+    x, y, z = rel @ frame.left, rel @ frame.up, rel @ frame.front
+    return np.stack([np.arctan2(x, z) * CHART_RADIUS, y], axis=1) / frame.size
+
+
+def radial(points: np.ndarray, frame: HeadFrame) -> np.ndarray:
+    """Distance of each point from the head's vertical axis, in head sizes."""
+    rel = np.asarray(points, dtype=np.float64) - frame.centre
+    return np.hypot(rel @ frame.left, rel @ frame.front) / frame.size
+
+
+def outer_layer(uv: np.ndarray, rho: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """The allowed points within :data:`OUTER_DEPTH` of the outermost allowed point of their chart cell."""
+    cells = np.floor(uv / OUTER_CELL).astype(np.int64)
+    _, key = np.unique(cells, axis=0, return_inverse=True)
+    key = key.reshape(-1)
+    top = np.full(key.max() + 1 if len(key) else 0, -np.inf)
+    np.maximum.at(top, key[allowed], rho[allowed])
+    return allowed & (rho >= top[key] - OUTER_DEPTH)
+
+
+def polygon_corners(polygon: Polygon, landmarks_uv: np.ndarray) -> np.ndarray:
+    """The polygon's corners on the chart: each landmark moved ``du`` away from the midline and ``dv`` up."""
+    corners = []
+    for index, du, dv in polygon:
+        u, v = landmarks_uv[int(index)]
+        if not np.isfinite(u):
+            raise ValueError(f"style polygon: landmark {index} was not found on this head")
+        side = np.sign(u) if abs(u) > 0.01 else 1.0
+        corners.append((u + side * du, v + dv))
+    return np.asarray(corners, dtype=np.float64)
+
+
+def signed_distance(uv: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Distance of each chart point to the polygon's boundary, negative inside."""
+    a, b = corners, np.roll(corners, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("nkc,kc->nk", uv[:, None] - a[None], ab) / np.maximum((ab**2).sum(axis=1), 1e-18), 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    distance = np.linalg.norm(uv[:, None] - nearest, axis=2).min(axis=1)
+    inside = PolygonPath(corners).contains_points(uv)
+    return np.where(inside, -distance, distance)
+
+
+def region_distance(
+    uv: np.ndarray, polygons: tuple[Polygon, ...], holes: tuple[Polygon, ...], landmarks_uv: np.ndarray
+) -> np.ndarray:
+    """Signed distance to the union of ``polygons`` minus the union of ``holes`` (negative inside)."""
+    inside = np.min([signed_distance(uv, polygon_corners(p, landmarks_uv)) for p in polygons], axis=0)
+    for hole in holes:
+        inside = np.maximum(inside, -signed_distance(uv, polygon_corners(hole, landmarks_uv)))
+    return inside
+
+
+def edge_probability(distance: np.ndarray, softness: float, noise: np.ndarray) -> np.ndarray:
+    """How likely a Gaussian is hair: 1 deep inside, 0 far outside, a logistic falloff of width ``softness``
+    across an edge shifted per Gaussian by ``noise`` (head sizes)."""
+    return 1.0 / (1.0 + np.exp(np.clip((distance + noise) / max(softness, 1e-9), -60, 60)))
+
+
+def find_face_landmarks(table: pd.DataFrame, rig: Rig | None, landmarker: FaceLandmarker | None = None) -> np.ndarray:
+    """MediaPipe's 478 face landmarks on the neutral head, world space (NaN where no view lifted one), found and
+    lifted exactly as the regions stage does (:mod:`faceparts_pipeline.regions`)."""
+    rigged = gt.BINDING in table.columns
+    frame = head_frame(rig if rigged else None, table)
+    surface = mesh_surface(rig, frame) if rigged else gaussian_surface(table, frame)
+    cameras = region_cameras(frame)
+    images = render_neutral(table, rig if rigged else None, cameras)
+    own = landmarker is None
+    landmarker = landmarker or FaceLandmarker()
+    try:
+        found = detect_landmarks(images, cameras, landmarker)
+    finally:
+        if own:
+            landmarker.close()
+    if not found:
+        raise ValueError(
+            f"{table.attrs.get(gt.ATTR_AVATAR, 'avatar')}: MediaPipe found no face in any view, so no style can be placed"
+        )
+    return lift_landmarks(surface, found).points

@@ -1,0 +1,44 @@
+"""The catalogue's contact sheet and summary: one captioned row per style, a front and a three-quarter view per head."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from PIL import Image as PILImage
+
+from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.render.framing import framed_views, head_frame
+from faceparts_pipeline.render.pictures import avatar_splats, contact_sheet
+from faceparts_pipeline.render.renderer import render
+from faceparts_pipeline.rig import Rig
+
+DEFAULT_VIEWS: dict[str, tuple[float, float]] = {"front": (0.0, -5.0), "three_quarter": (35.0, -10.0)}
+
+
+def variant_views(table: pd.DataFrame, rig: Rig | None, params: Mapping[str, Any]) -> list[np.ndarray]:
+    """The neutral head from the sheet's views (``views`` ``{name: [yaw, pitch]}``, ``image_size``, ``distance`` in
+    head sizes), framed on the head's own frame, as uint8 RGB."""
+    rigged = gt.BINDING in table.columns and rig is not None
+    frame = head_frame(rig if rigged else None, table)
+    cameras = framed_views(
+        frame, params.get("views") or DEFAULT_VIEWS, int(params.get("image_size", 256)), float(params.get("distance", 2.0))
+    )
+    splats = avatar_splats(table, rig if rigged else None, rig.neutral_timestep if rigged else 0)
+    return [render(splats, camera).to_uint8() for camera in cameras.values()]
+
+
+def catalogue_sheet(cards: Sequence[Mapping[str, Any]], heads: Sequence[str], views: Sequence[str], title: str) -> PILImage.Image:
+    """Rows of styles (as listed, the heads as they are first) x columns of heads x views; a blank tile where a
+    head lacks a style."""
+    rows: list[str] = []
+    for card in cards:
+        if card["row"] not in rows:
+            rows.append(card["row"])
+    by_cell = {(card["row"], card["head"]): card["images"] for card in cards}
+    blank = np.full_like(cards[0]["images"][0], 255)
+    grid = [[image for head in heads for image in by_cell.get((row, head), [blank] * len(views))] for row in rows]
+    columns = [f"{head} {view}" for head in heads for view in views]
+    return contact_sheet(grid, rows, columns, title)
