@@ -170,44 +170,31 @@ _CHEVRON: Polygon = (
     (0, 0.0, 0.004),
     (40, 0.0, 0.004),
 )
-_HORSESHOE: Polygon = (  # over the lip and down past the mouth corners to the jaw line
-    (92, 0.0, 0.0),
-    (165, 0.0, 0.0),
-    (164, 0.0, -0.003),
-    (391, 0.0, 0.0),
-    (322, 0.0, 0.0),
-    (291, 0.022, 0.0),
-    (287, 0.022, -0.02),
-    (422, 0.014, -0.07),  # the drooping bar's end, below the mouth
-    (273, -0.004, -0.06),
-    (291, 0.008, -0.004),
-    (270, 0.0, 0.004),
-    (0, 0.0, 0.004),
-    (40, 0.0, 0.004),
-    (61, 0.008, -0.004),
-    (43, -0.004, -0.06),
-    (202, 0.014, -0.07),
-    (57, 0.022, -0.02),
-    (61, 0.022, 0.0),
-)
-_HANDLEBAR: Polygon = (  # over the lip, the ends curling up past the mouth corners onto the cheeks
-    (61, 0.004, 0.004),
-    (92, 0.0, 0.0),
-    (165, 0.0, 0.0),
-    (164, 0.0, -0.003),
-    (391, 0.0, 0.0),
-    (322, 0.0, 0.0),
-    (291, 0.004, 0.004),
-    (291, 0.05, 0.03),  # the curled tip, out and up
-    (291, 0.055, 0.02),
-    (291, 0.03, -0.004),
-    (270, 0.0, 0.004),
-    (0, 0.0, 0.004),
-    (40, 0.0, 0.004),
-    (61, 0.03, -0.004),
-    (61, 0.055, 0.02),
-    (61, 0.05, 0.03),
-)
+
+
+def _bar(corner: int, out: float, inner: float, top: float, bottom: float) -> Polygon:
+    """A vertical bar at a mouth corner: ``out`` head sizes outward and ``inner`` inward of it, from ``top`` above
+    the corner down to ``bottom`` below it."""
+    return ((corner, out, top), (corner, -inner, top), (corner, -inner, -bottom), (corner, out, -bottom))
+
+
+# a chevron over the lip and, past each mouth corner, a bar drooping down to the jaw line
+_HORSESHOE: tuple[Polygon, ...] = (_CHEVRON, _bar(61, 0.024, 0.008, 0.004, 0.09), _bar(291, 0.024, 0.008, 0.004, 0.09))
+
+
+def _handlebar_tip(corner: int) -> Polygon:
+    """A handlebar's end: out past the mouth corner, then curling up onto the cheek."""
+    return (
+        (corner, -0.004, 0.006),
+        (corner, 0.03, 0.014),
+        (corner, 0.048, 0.04),
+        (corner, 0.064, 0.036),
+        (corner, 0.05, 0.004),
+        (corner, -0.004, -0.004),
+    )
+
+
+_HANDLEBAR: tuple[Polygon, ...] = (_CHEVRON, _handlebar_tip(61), _handlebar_tip(291))
 
 # --- eyebrows -------------------------------------------------------------------------------------------------
 _R_UPPER, _R_LOWER = (70, 63, 105, 66, 107), (46, 53, 52, 65, 55)  # outer to inner
@@ -248,11 +235,11 @@ _BROW_LOOK = {
     "growth": "brow",
     "clears": ("left_eyebrow", "right_eyebrow"),
     "standoff_mm": 1.2,
-    "length_mm": 4.0,
-    "width_mm": 1.0,
+    "length_mm": 5.5,
+    "width_mm": 1.8,
 }
-_BEARD_LOOK = {"clears": ("beard", "mustache"), "growth": "down"}
-_MUSTACHE_LOOK = {"clears": ("beard", "mustache"), "growth": "mustache", "standoff_mm": 1.8, "length_mm": 5.0, "width_mm": 1.0}
+_BEARD_LOOK = {"clears": ("beard", "mustache"), "growth": "down", "width_mm": 1.7}
+_MUSTACHE_LOOK = {"clears": ("beard", "mustache"), "growth": "mustache", "standoff_mm": 1.8, "length_mm": 6.0, "width_mm": 1.6}
 
 STYLES: dict[str, Style] = {
     s.name: s
@@ -292,7 +279,7 @@ STYLES: dict[str, Style] = {
             "chin_strap",
             "beard",
             ("beard",),
-            ((_oval_band(0.012, 0.018, _OVAL_RIGHT[1:], _OVAL_LEFT[1:]),),),
+            ((_oval_band(0.03, 0.03, _OVAL_RIGHT[1:], _OVAL_LEFT[1:]),),),
             **_BEARD_LOOK,
             standoff_mm=2.0,
             length_mm=4.0,
@@ -313,18 +300,17 @@ STYLES: dict[str, Style] = {
             ("beard", "mustache"),
             ((_FULL_BEARD,), (_MUSTACHE_ZONE,)),
             (_lips_hole(),),
-            **_BEARD_LOOK,
+            **{**_BEARD_LOOK, "width_mm": 0.8},
             standoff_mm=0.3,
             length_mm=1.2,
-            width_mm=0.8,
             opacity=(0.55, 0.8),
             skin_mix=0.35,
             softness=0.004,
         ),
         Style("pencil_mustache", "mustache", ("mustache",), ((_PENCIL,),), **_MUSTACHE_LOOK, softness=0.003, edge_noise=0.002),
         Style("chevron_mustache", "mustache", ("mustache",), ((_CHEVRON,),), **_MUSTACHE_LOOK),
-        Style("horseshoe_mustache", "mustache", ("mustache",), ((_HORSESHOE,),), (_lips_hole(0.004),), **_MUSTACHE_LOOK),
-        Style("handlebar_mustache", "mustache", ("mustache",), ((_HANDLEBAR,),), **_MUSTACHE_LOOK),
+        Style("horseshoe_mustache", "mustache", ("mustache",), (_HORSESHOE,), (_lips_hole(0.004),), **_MUSTACHE_LOOK),
+        Style("handlebar_mustache", "mustache", ("mustache",), (_HANDLEBAR,), **_MUSTACHE_LOOK),
         Style(
             "thin_brows",
             "brows",
@@ -340,7 +326,7 @@ STYLES: dict[str, Style] = {
             "brows",
             ("left_eyebrow", "right_eyebrow"),
             _brows(0.016, 0.010, 0.012, 0.006),
-            **{**_BROW_LOOK, "standoff_mm": 2.5, "length_mm": 6.0},
+            **{**_BROW_LOOK, "standoff_mm": 2.5, "length_mm": 7.0, "width_mm": 2.0},
             edge_noise=0.007,
         ),
         Style("joined_brows", "brows", ("left_eyebrow", "right_eyebrow"), _joined(), **_BROW_LOOK),

@@ -23,13 +23,23 @@ from faceparts_pipeline.globalize import globalize, localize
 from faceparts_pipeline.render.framing import HeadFrame, head_frame
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.testbed.catalogue import COLOURS, DARK_STRANDS, HEAD_SIZE_MM, Style
-from faceparts_pipeline.testbed.masks import chart, edge_probability, outer_layer, radial, region_distance
+from faceparts_pipeline.testbed.masks import (
+    chart,
+    edge_probability,
+    outer_layer,
+    radial,
+    region_distance,
+    symmetric_outline,
+)
 
 log = logging.getLogger(__name__)
 SKIN = "skin"
-_SKIN_NEIGHBOURS = 16  # skin Gaussians a cleared Gaussian takes its colour and opacity from
+_SKIN_NEIGHBOURS = 32  # skin Gaussians a cleared Gaussian takes its colour and opacity from (the lighter half of them)
+_LOOSE_MM = 4.0  # bald: skin Gaussians standing this far off their triangle near the hair (LAM's blur round it) lie flat too
+_NEAR_HAIR_MM = 15.0
 _FLAT_MM = 0.1  # thickness of a cleared (flattened) Gaussian, and of a hair strand across the skin
-_STRAND_SIGMAS = 3.0  # a strand's visible length is about this many standard deviations
+_STRAND_SIGMAS = 3.0
+_MAX_GAP_MM = 6.0  # the widest gap between neighbours a strand grows to cover  # a strand's visible length is about this many standard deviations
 
 
 @dataclass(frozen=True)
@@ -129,6 +139,10 @@ def _clear(
     _, near = cKDTree(points[donors]).query(target, k=min(_SKIN_NEIGHBOURS, len(donors)))
     near = donors[np.asarray(near).reshape(len(rows), -1)]
     f_dc = placed[gt.F_DC].to_numpy(np.float64)
+    # the skin around a shaved beard is the lighter of its neighbours (stray dark strands and shadows are not skin)
+    luma = f_dc[near] @ np.array([0.299, 0.587, 0.114])
+    light = np.argsort(luma, axis=1)[:, luma.shape[1] // 2 :]
+    near = np.take_along_axis(near, light, axis=1)
     placed.loc[rows, gt.F_DC] = np.median(f_dc[near], axis=1).astype(np.float32)
     placed.loc[rows, gt.OPACITY] = np.median(placed[gt.OPACITY].to_numpy(np.float64)[near], axis=1).astype(np.float32)
     spread = np.median(placed[gt.SCALE].to_numpy(np.float64)[near].max(axis=2), axis=1)
@@ -137,6 +151,23 @@ def _clear(
     )
     placed.loc[rows, gt.POSITION] = target.astype(np.float32)
     _set_rotation(placed, rows, _tangent_frames(normal[rows], np.broadcast_to(frame.up, (len(rows), 3)).copy()))
+
+
+def _loose_near(placed: pd.DataFrame, rig: Rig, labels: np.ndarray, hair: np.ndarray, frame: HeadFrame) -> np.ndarray:
+    """Skin Gaussians that stand off their triangle close to the hair: the translucent blur LAM draws round a
+    hairline, which would float round a bald head as a ghost of the hair."""
+    points = placed[gt.POSITION].to_numpy(np.float64)
+    triangles = rig.vertices_at(rig.neutral_timestep).astype(np.float64)[
+        rig.faces[placed[gt.BINDING].to_numpy().astype(np.int64)]
+    ]
+    gap = np.linalg.norm(trimesh.triangles.closest_point(triangles, points) - points, axis=1)
+    loose = (labels == SKIN) & (gap > _mm(frame, _LOOSE_MM))
+    if not loose.any():
+        return loose
+    distance, _ = cKDTree(points[hair]).query(points[loose])
+    out = np.zeros(len(points), dtype=bool)
+    out[np.flatnonzero(loose)[distance < _mm(frame, _NEAR_HAIR_MM)]] = True
+    return out
 
 
 def _hair_colours(style: Style, colour: str, count: int, skin_rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -169,7 +200,7 @@ def grow_style(
     placed = globalize(table, rig, rig.neutral_timestep) if rigged else table.copy()
     points = placed[gt.POSITION].to_numpy(np.float64)
     uv, rho = chart(points, frame), radial(points, frame)
-    landmarks_uv = chart(np.asarray(landmarks, dtype=np.float64), frame)
+    landmarks_uv = chart(symmetric_outline(landmarks, frame), frame)
     normal = _surface_normals(placed, rig if rigged else None, frame)
     # every random draw happens here, in a fixed order and size, whatever the style does with it
     coin, edge_noise = rng.random(n), rng.normal(0.0, 1.0, n)
@@ -177,6 +208,8 @@ def grow_style(
     opacity = rng.uniform(*style.opacity, n)
 
     cleared = np.isin(labels, style.clears)
+    if style.kind == "bald" and rigged and cleared.any():
+        cleared |= _loose_near(placed, rig, labels, cleared, frame)
     hair = np.full(n, "", dtype=object)
     allowed = np.isin(labels, (*style.allowed, *style.clears))
     eligible = outer_layer(uv, rho, allowed)
@@ -191,7 +224,7 @@ def grow_style(
         hair[take] = part
     grown = hair != ""
     out = labels.copy()
-    skin = (labels == SKIN) & ~grown
+    skin = (labels == SKIN) & ~grown & ~cleared
     clear_rows = np.flatnonzero(cleared & ~grown)
     _clear(placed, clear_rows, skin, normal, rig if rigged else None, frame)
     out[clear_rows] = SKIN
@@ -210,10 +243,14 @@ def grow_style(
         g = turn.apply(frames[:, :, 0])
         frames = _tangent_frames(normal[rows], g)
         _set_rotation(placed, rows, frames)
+        # where the head's Gaussians are sparse (LAM's neck, brows) a strand grows to cover the gap to its neighbours
+        spacing = cKDTree(points[eligible]).query(points[rows], k=min(4, int(eligible.sum())))[0]
+        spacing = np.atleast_2d(spacing)[:, 1:].mean(axis=1) if spacing.ndim == 2 and spacing.shape[1] > 1 else 0.0
+        spacing = np.minimum(spacing, _mm(frame, _MAX_GAP_MM))  # a lone Gaussian does not become a smear
         sigma = np.stack(
             [
-                _mm(frame, style.length_mm) * length[rows] / _STRAND_SIGMAS,
-                np.full(len(rows), _mm(frame, style.width_mm) / _STRAND_SIGMAS),
+                np.maximum(_mm(frame, style.length_mm) / _STRAND_SIGMAS, 0.8 * spacing) * length[rows],
+                np.maximum(_mm(frame, style.width_mm) / _STRAND_SIGMAS, 0.3 * spacing),
                 np.full(len(rows), _mm(frame, _FLAT_MM)),
             ],
             axis=1,

@@ -1,9 +1,9 @@
 """Style masks on the head: signed distances to landmark polygons on a chart of the face, with a soft, noisy edge.
 
-The chart unrolls the head around its vertical axis (the head frame's ``up`` through its centre): ``u`` is the
-angle from the face's front times :data:`CHART_RADIUS` and ``v`` the height, both in head sizes, so a polygon
-drawn between landmarks wraps round the jaw to the ears as a beard does, and a point under the chin lies below
-the chin. Only the outer layer of the allowed Gaussians counts (the inside of the mouth, the neck under the chin's
+The chart unrolls the head around a vertical axis (the head frame's ``up``, :data:`CHART_AXIS_BACK` head sizes
+behind its centre, so that the throat under the chin still faces forward): ``u`` is the angle from the face's front
+times :data:`CHART_RADIUS` and ``v`` the height, both in head sizes, so a polygon drawn between landmarks wraps
+round the jaw to the ears as a beard does, and a point under the chin lies below the chin. Only the outer layer of the allowed Gaussians counts (the inside of the mouth, the neck under the chin's
 shadow and the body under the clothes are not the surface hair grows on).
 """
 
@@ -14,27 +14,34 @@ import pandas as pd
 from matplotlib.path import Path as PolygonPath
 
 from faceparts_pipeline import gaussian_table as gt
-from faceparts_pipeline.regions.landmarks import FaceLandmarker, detect_landmarks, region_cameras, render_neutral
+from faceparts_pipeline.regions.landmarks import (
+    FaceLandmarker,
+    detect_landmarks,
+    landmark_sets,
+    region_cameras,
+    render_neutral,
+)
 from faceparts_pipeline.regions.lift import gaussian_surface, lift_landmarks, mesh_surface
 from faceparts_pipeline.render.framing import HeadFrame, head_frame
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.testbed.catalogue import Polygon
 
-CHART_RADIUS = 0.42  # head sizes: about the head's half depth, so chart distances near the face are surface distances
+CHART_AXIS_BACK = 0.25  # head sizes behind the head's centre: about the neck's axis
+CHART_RADIUS = 0.65  # head sizes: about the face's distance from that axis, so chart distances on the face are surface ones
 OUTER_CELL = 0.02  # head sizes: the chart cells the outer layer is measured in
 OUTER_DEPTH = 0.035  # head sizes: how far below the outermost allowed Gaussian of its cell a Gaussian still counts
 
 
 def chart(points: np.ndarray, frame: HeadFrame) -> np.ndarray:
     """``(N, 3)`` points -> ``(N, 2)`` chart coordinates ``(u, v)`` in head sizes (``u`` > 0 on the avatar's left)."""
-    rel = np.asarray(points, dtype=np.float64) - frame.centre
+    rel = np.asarray(points, dtype=np.float64) - (frame.centre - CHART_AXIS_BACK * frame.size * frame.front)
     x, y, z = rel @ frame.left, rel @ frame.up, rel @ frame.front
-    return np.stack([np.arctan2(x, z) * CHART_RADIUS, y], axis=1) / frame.size
+    return np.stack([np.arctan2(x, z) * CHART_RADIUS, y / frame.size], axis=1)
 
 
 def radial(points: np.ndarray, frame: HeadFrame) -> np.ndarray:
-    """Distance of each point from the head's vertical axis, in head sizes."""
-    rel = np.asarray(points, dtype=np.float64) - frame.centre
+    """Distance of each point from the chart's vertical axis, in head sizes."""
+    rel = np.asarray(points, dtype=np.float64) - (frame.centre - CHART_AXIS_BACK * frame.size * frame.front)
     return np.hypot(rel @ frame.left, rel @ frame.front) / frame.size
 
 
@@ -46,6 +53,29 @@ def outer_layer(uv: np.ndarray, rho: np.ndarray, allowed: np.ndarray) -> np.ndar
     top = np.full(key.max() + 1 if len(key) else 0, -np.inf)
     np.maximum.at(top, key[allowed], rho[allowed])
     return allowed & (rho >= top[key] - OUTER_DEPTH)
+
+
+def symmetric_outline(landmarks: np.ndarray, frame: HeadFrame, tolerance: float = 0.03) -> np.ndarray:
+    """The landmarks with the face oval's left/right pairs made mirror images where they disagree by more than
+    ``tolerance`` head sizes: the member farther from the face's midplane wins. A strand of hair or a collar in front
+    of the jaw pulls a mislifted outline point inwards onto the cheek, and a beard placed by it would follow."""
+    points = np.array(landmarks, dtype=np.float64)
+    chain = landmark_sets()["face_oval"][0]
+    start = chain.index(10) if 10 in chain else 0
+    chain = chain[start:] + chain[:start]  # from the forehead's top round to it: position k mirrors position -k
+    midline = np.nanmedian(points[[10, 152, 1, 0, 17]] @ frame.left)
+    for k in range(1, len(chain) // 2):
+        a, b = chain[k], chain[-k]
+        if not (np.isfinite(points[a]).all() and np.isfinite(points[b]).all()):
+            continue
+        side_a, side_b = points[a] @ frame.left - midline, points[b] @ frame.left - midline
+        mirror_b = points[b] - 2 * side_b * frame.left
+        if np.linalg.norm(points[a] - mirror_b) <= tolerance * frame.size:
+            continue
+        keep, other = (a, b) if abs(side_a) >= abs(side_b) else (b, a)
+        side = points[keep] @ frame.left - midline
+        points[other] = points[keep] - 2 * side * frame.left
+    return points
 
 
 def polygon_corners(polygon: Polygon, landmarks_uv: np.ndarray) -> np.ndarray:

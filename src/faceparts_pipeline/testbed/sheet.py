@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,8 @@ def variant_views(table: pd.DataFrame, rig: Rig | None, params: Mapping[str, Any
     head sizes), framed on the head's own frame, as uint8 RGB."""
     rigged = gt.BINDING in table.columns and rig is not None
     frame = head_frame(rig if rigged else None, table)
+    # aimed a little below the head's centre, so a beard that runs down the throat is in the picture
+    frame = replace(frame, centre=frame.centre - float(params.get("lower", 0.12)) * frame.size * frame.up)
     cameras = framed_views(
         frame, params.get("views") or DEFAULT_VIEWS, int(params.get("image_size", 256)), float(params.get("distance", 2.0))
     )
