@@ -247,8 +247,8 @@ STYLES: dict[str, Style] = {
         Style(
             "full_beard",
             "beard",
-            ("beard", "mustache"),
-            ((_FULL_BEARD,), (_MUSTACHE_ZONE,)),
+            ("mustache", "beard"),
+            ((_MUSTACHE_ZONE,), (_FULL_BEARD,)),
             (_lips_hole(),),
             **_BEARD_LOOK,
             standoff_mm=3.0,
@@ -297,8 +297,8 @@ STYLES: dict[str, Style] = {
         Style(
             "stubble",
             "beard",
-            ("beard", "mustache"),
-            ((_FULL_BEARD,), (_MUSTACHE_ZONE,)),
+            ("mustache", "beard"),
+            ((_MUSTACHE_ZONE,), (_FULL_BEARD,)),
             (_lips_hole(),),
             **{**_BEARD_LOOK, "width_mm": 0.8},
             standoff_mm=0.3,

@@ -38,8 +38,8 @@ _SKIN_NEIGHBOURS = 32  # skin Gaussians a cleared Gaussian takes its colour and 
 _LOOSE_MM = 4.0  # bald: skin Gaussians standing this far off their triangle near the hair (LAM's blur round it) lie flat too
 _NEAR_HAIR_MM = 15.0
 _FLAT_MM = 0.1  # thickness of a cleared (flattened) Gaussian, and of a hair strand across the skin
-_STRAND_SIGMAS = 3.0
-_MAX_GAP_MM = 6.0  # the widest gap between neighbours a strand grows to cover  # a strand's visible length is about this many standard deviations
+_STRAND_SIGMAS = 3.0  # a strand's visible length is about this many standard deviations
+_MAX_GAP_MM = 6.0  # the widest gap between neighbours a strand grows to cover
 
 
 @dataclass(frozen=True)
@@ -58,13 +58,13 @@ def variant_seed(seed: int, head: str, style: str, colour: str) -> np.random.See
 
 
 def truth_labels(truth: pd.DataFrame, count: int, source: str = "ground_truth") -> np.ndarray:
-    """The base truth's part per Gaussian, checked to hold one row per Gaussian ``0..count-1``."""
-    for column in ("gaussian", "part"):
-        if column not in truth.columns:
-            raise ValueError(f"{source}: missing column {column!r} (expected 'gaussian' and 'part')")
-    ids = truth["gaussian"].to_numpy()
+    """The base truth's part per Gaussian: ``part`` in row order (the demo heads), or with a ``gaussian`` id column
+    (the real heads), checked to hold one row per Gaussian ``0..count-1``."""
+    if "part" not in truth.columns:
+        raise ValueError(f"{source}: missing column 'part' (expected one part label per Gaussian)")
+    ids = truth["gaussian"].to_numpy() if "gaussian" in truth.columns else np.arange(len(truth))
     if len(ids) != count or not np.array_equal(np.sort(ids), np.arange(count)):
-        raise ValueError(f"{source}: expected one 'gaussian' row per Gaussian 0..{count - 1}, found {len(ids)} rows")
+        raise ValueError(f"{source}: expected one row per Gaussian 0..{count - 1}, found {len(ids)} rows")
     labels = np.empty(count, dtype=object)
     labels[ids] = truth["part"].astype(str).to_numpy()
     return labels
@@ -263,8 +263,11 @@ def grow_style(
         placed.loc[changed_rows, rest] = np.float32(0.0)  # a changed Gaussian's colour is its own, seen from anywhere
     result = localize(placed, rig, rig.neutral_timestep) if rigged else placed
     columns = gt.table_columns(gt.sh_degree_of(table), gt.BINDING in table.columns)
+    values = {c: table[c].to_numpy().copy() for c in columns}  # unchanged Gaussians keep their stored bits exactly
+    for c in columns:
+        values[c][changed_rows] = result[c].to_numpy()[changed_rows]
     result = gt.make_table(
-        {c: result[c].to_numpy() for c in columns},
+        values,
         avatar_id=str(table.attrs.get(gt.ATTR_AVATAR, "")),
         sh_degree=gt.sh_degree_of(table),
         source_sha256=str(table.attrs.get(gt.ATTR_CHECKSUM, "")),

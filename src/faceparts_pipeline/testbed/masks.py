@@ -3,8 +3,9 @@
 The chart unrolls the head around a vertical axis (the head frame's ``up``, :data:`CHART_AXIS_BACK` head sizes
 behind its centre, so that the throat under the chin still faces forward): ``u`` is the angle from the face's front
 times :data:`CHART_RADIUS` and ``v`` the height, both in head sizes, so a polygon drawn between landmarks wraps
-round the jaw to the ears as a beard does, and a point under the chin lies below the chin. Only the outer layer of the allowed Gaussians counts (the inside of the mouth, the neck under the chin's
-shadow and the body under the clothes are not the surface hair grows on).
+round the jaw to the ears as a beard does, and a point under the chin lies below the chin. Only the outer layer of
+the allowed Gaussians counts (the inside of the mouth, the neck under the chin's shadow and the body under the
+clothes are not the surface hair grows on).
 """
 
 from __future__ import annotations
