@@ -27,8 +27,10 @@ from faceparts_pipeline.testbed.masks import (
     chart,
     edge_probability,
     outer_layer,
+    outward,
     radial,
     region_distance,
+    seen_gaussians,
     symmetric_outline,
 )
 
@@ -39,6 +41,7 @@ _LOOSE_MM = 4.0  # bald: skin Gaussians standing this far off their triangle nea
 _NEAR_HAIR_MM = 15.0
 _FLAT_MM = 0.1  # thickness of a cleared (flattened) Gaussian, and of a hair strand across the skin
 _STRAND_SIGMAS = 3.0  # a strand's visible length is about this many standard deviations
+_MIN_FACING = -0.25  # hair grows on skin facing out of the head (the chin's underside faces down: about 0)
 _MAX_GAP_MM = 6.0  # the widest gap between neighbours a strand grows to cover
 
 
@@ -75,22 +78,27 @@ def _mm(frame: HeadFrame, mm: float) -> float:
     return float(mm) * frame.size / HEAD_SIZE_MM
 
 
-def _surface_normals(placed: pd.DataFrame, rig: Rig | None, frame: HeadFrame) -> np.ndarray:
-    """The outward normal at each Gaussian: its bound triangle's at the neutral timestep (out of the head's centre
-    for a plain capture), oriented away from the head's centre."""
+def _surface_normals(placed: pd.DataFrame, rig: Rig | None, frame: HeadFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The outward normal at each Gaussian (its bound triangle's at the neutral timestep, oriented away from the
+    head's centre; out of the centre for a plain capture) and how much its triangle, as wound, faces away from the
+    chart's axis (-1..1): the inside of the mouth and of the cheeks faces in."""
     points = placed[gt.POSITION].to_numpy(np.float64)
     out = points - frame.centre
     out /= np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-12)
     if rig is None or gt.BINDING not in placed.columns:
-        return out
+        return out, np.ones(len(points))
     v = rig.vertices_at(rig.neutral_timestep).astype(np.float64)[rig.faces[placed[gt.BINDING].to_numpy().astype(np.int64)]]
     normal = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-18)
-    flip = np.einsum("ij,ij->i", normal, out) < 0
-    normal[flip] *= -1
     bad = ~np.isfinite(normal).all(axis=1) | (np.linalg.norm(normal, axis=1) < 0.5)
     normal[bad] = out[bad]
-    return normal
+    away = outward(points, frame)
+    facing = np.einsum("ij,ij->i", normal, away)
+    if np.median(facing) < 0:  # a mesh wound the other way round
+        facing = -facing
+    flip = np.einsum("ij,ij->i", normal, out) < 0
+    normal[flip] *= -1
+    return normal, facing
 
 
 def _tangent_frames(normal: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -153,14 +161,20 @@ def _clear(
     _set_rotation(placed, rows, _tangent_frames(normal[rows], np.broadcast_to(frame.up, (len(rows), 3)).copy()))
 
 
-def _loose_near(placed: pd.DataFrame, rig: Rig, labels: np.ndarray, hair: np.ndarray, frame: HeadFrame) -> np.ndarray:
+def _gaps(placed: pd.DataFrame, rig: Rig | None) -> np.ndarray:
+    """How far each Gaussian lies from its own triangle at the neutral timestep (0 for a plain capture)."""
+    if rig is None or gt.BINDING not in placed.columns:
+        return np.zeros(len(placed))
+    points = placed[gt.POSITION].to_numpy(np.float64)
+    binding = placed[gt.BINDING].to_numpy().astype(np.int64)
+    triangles = rig.vertices_at(rig.neutral_timestep).astype(np.float64)[rig.faces[binding]]
+    return np.linalg.norm(trimesh.triangles.closest_point(triangles, points) - points, axis=1)
+
+
+def _loose_near(placed: pd.DataFrame, gap: np.ndarray, labels: np.ndarray, hair: np.ndarray, frame: HeadFrame) -> np.ndarray:
     """Skin Gaussians that stand off their triangle close to the hair: the translucent blur LAM draws round a
     hairline, which would float round a bald head as a ghost of the hair."""
     points = placed[gt.POSITION].to_numpy(np.float64)
-    triangles = rig.vertices_at(rig.neutral_timestep).astype(np.float64)[
-        rig.faces[placed[gt.BINDING].to_numpy().astype(np.int64)]
-    ]
-    gap = np.linalg.norm(trimesh.triangles.closest_point(triangles, points) - points, axis=1)
     loose = (labels == SKIN) & (gap > _mm(frame, _LOOSE_MM))
     if not loose.any():
         return loose
@@ -201,7 +215,7 @@ def grow_style(
     points = placed[gt.POSITION].to_numpy(np.float64)
     uv, rho = chart(points, frame), radial(points, frame)
     landmarks_uv = chart(symmetric_outline(landmarks, frame), frame)
-    normal = _surface_normals(placed, rig if rigged else None, frame)
+    normal, facing = _surface_normals(placed, rig if rigged else None, frame)
     # every random draw happens here, in a fixed order and size, whatever the style does with it
     coin, edge_noise = rng.random(n), rng.normal(0.0, 1.0, n)
     standoff, length, angle = rng.uniform(0.6, 1.4, n), rng.uniform(0.7, 1.3, n), rng.normal(0.0, 0.3, n)
@@ -209,10 +223,12 @@ def grow_style(
 
     cleared = np.isin(labels, style.clears)
     if style.kind == "bald" and rigged and cleared.any():
-        cleared |= _loose_near(placed, rig, labels, cleared, frame)
+        cleared |= _loose_near(placed, _gaps(placed, rig), labels, cleared, frame)
     hair = np.full(n, "", dtype=object)
     allowed = np.isin(labels, (*style.allowed, *style.clears))
-    eligible = outer_layer(uv, rho, allowed)
+    # hair grows on the skin one sees: facing out of the head, and in front in some view (not the inside of the
+    # mouth, nor what LAM hides behind its translucent skin)
+    eligible = outer_layer(uv, rho, allowed & (facing > _MIN_FACING) & seen_gaussians(placed, frame))
     for part, polygons in zip(style.parts, style.regions, strict=False):
         distance = region_distance(uv, polygons, style.holes, landmarks_uv)
         p = edge_probability(distance, style.softness, edge_noise * style.edge_noise) * style.density

@@ -23,7 +23,7 @@ from faceparts_pipeline.regions.landmarks import (
     render_neutral,
 )
 from faceparts_pipeline.regions.lift import gaussian_surface, lift_landmarks, mesh_surface
-from faceparts_pipeline.render.framing import HeadFrame, head_frame
+from faceparts_pipeline.render.framing import HeadFrame, framed_views, head_frame
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.testbed.catalogue import Polygon
 
@@ -44,6 +44,33 @@ def radial(points: np.ndarray, frame: HeadFrame) -> np.ndarray:
     """Distance of each point from the chart's vertical axis, in head sizes."""
     rel = np.asarray(points, dtype=np.float64) - (frame.centre - CHART_AXIS_BACK * frame.size * frame.front)
     return np.hypot(rel @ frame.left, rel @ frame.front) / frame.size
+
+
+def outward(points: np.ndarray, frame: HeadFrame) -> np.ndarray:
+    """Unit horizontal directions away from the chart's axis."""
+    rel = np.asarray(points, dtype=np.float64) - (frame.centre - CHART_AXIS_BACK * frame.size * frame.front)
+    rel -= np.outer(rel @ frame.up, frame.up)
+    return rel / np.maximum(np.linalg.norm(rel, axis=1, keepdims=True), 1e-12)
+
+
+SEEN_FROM: dict[str, tuple[float, float]] = {  # yaw, pitch: the views a Gaussian must be in front in, in one at least
+    "front": (0.0, 0.0),
+    "left": (45.0, 0.0),
+    "right": (-45.0, 0.0),
+    "left_side": (90.0, 0.0),
+    "right_side": (-90.0, 0.0),
+    "below": (0.0, -40.0),
+}
+
+
+def seen_gaussians(placed: pd.DataFrame, frame: HeadFrame, size: int = 384) -> np.ndarray:
+    """Which (global) Gaussians some view of :data:`SEEN_FROM` sees in front, by the regions stage's z-buffer of
+    opaque Gaussian centres (:func:`faceparts_pipeline.regions.lift.gaussian_surface`)."""
+    surface = gaussian_surface(placed, frame)
+    seen = np.zeros(len(placed), dtype=bool)
+    for camera in framed_views(frame, SEEN_FROM, size, 2.6).values():
+        seen |= surface.visible(camera)
+    return seen
 
 
 def outer_layer(uv: np.ndarray, rho: np.ndarray, allowed: np.ndarray) -> np.ndarray:
