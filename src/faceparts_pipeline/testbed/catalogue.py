@@ -63,6 +63,9 @@ class Style:
     density: float = 1.0  # share of the Gaussians under the mask that become hair
     allowed: tuple[str, ...] = ("skin",)  # truth parts hair may grow on (besides those it clears)
     skin_mix: float = 0.0  # stubble: how much of the skin's colour shows through
+    # where the head's Gaussians are sparse, a strand's length and width (standard deviations) grow to these shares of
+    # the gap to its neighbours, so the hair covers the skin between them
+    cover: tuple[float, float] = (0.8, 0.3)
 
 
 def _oval_band(top: float, bottom: float, chain_right: tuple[int, ...], chain_left: tuple[int, ...]) -> Polygon:
@@ -303,9 +306,10 @@ STYLES: dict[str, Style] = {
             **{**_BEARD_LOOK, "width_mm": 0.8},
             standoff_mm=0.3,
             length_mm=1.2,
-            opacity=(0.55, 0.8),
-            skin_mix=0.35,
+            opacity=(0.3, 0.55),
+            skin_mix=0.45,
             softness=0.004,
+            cover=(0.4, 0.4),  # a shadow of short hairs, not strands
         ),
         Style("pencil_mustache", "mustache", ("mustache",), ((_PENCIL,),), **_MUSTACHE_LOOK, softness=0.003, edge_noise=0.002),
         Style("chevron_mustache", "mustache", ("mustache",), ((_CHEVRON,),), **_MUSTACHE_LOOK),
@@ -315,8 +319,9 @@ STYLES: dict[str, Style] = {
             "thin_brows",
             "brows",
             ("left_eyebrow", "right_eyebrow"),
-            _brows(0.0, -0.004, 0.0, -0.004),
-            **_BROW_LOOK,
+            _brows(-0.004, -0.006, -0.01, -0.004),
+            **{**_BROW_LOOK, "width_mm": 1.0},
+            cover=(0.8, 0.15),
             softness=0.003,
             edge_noise=0.002,
         ),

@@ -265,8 +265,8 @@ def grow_style(
         spacing = np.minimum(spacing, _mm(frame, _MAX_GAP_MM))  # a lone Gaussian does not become a smear
         sigma = np.stack(
             [
-                np.maximum(_mm(frame, style.length_mm) / _STRAND_SIGMAS, 0.8 * spacing) * length[rows],
-                np.maximum(_mm(frame, style.width_mm) / _STRAND_SIGMAS, 0.3 * spacing),
+                np.maximum(_mm(frame, style.length_mm) / _STRAND_SIGMAS, style.cover[0] * spacing) * length[rows],
+                np.maximum(_mm(frame, style.width_mm) / _STRAND_SIGMAS, style.cover[1] * spacing),
                 np.full(len(rows), _mm(frame, _FLAT_MM)),
             ],
             axis=1,
