@@ -27,7 +27,7 @@ from faceparts_pipeline.segment.cluster import NOISE
 log = logging.getLogger(__name__)
 
 HAIR_PARTS = ("hair", "left_eyebrow", "right_eyebrow", "mustache", "beard")  # named only where they look unlike skin
-SKIN_REFERENCE = ("nose", "forehead", "left_cheek", "right_cheek")  # skin a beard or a fringe leaves mostly bare
+SKIN_REFERENCE = ("nose", "forehead")  # skin no beard covers (and a fringe mostly leaves bare)
 NEVER_HAIR = ("left_eye", "right_eye")  # lashes and irises are the eye's
 REFERENCE_ZONES = {"skin": SKIN_REFERENCE, "clothing": ("clothing",), "lips": ("lips",)}  # what hair is told from
 

@@ -1,0 +1,50 @@
+"""Through the real pipelines on small demo heads: a mustache that droops out of its zone is one named segment, and a
+clean-shaven head has no facial hair named (issue 25)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import yaml
+
+SMALL = {"count": 2, "prefix": "small_", "gaussians_per_avatar": 12000, "timesteps": 2, "seed": 11}
+DROOPING, SHAVED = "small_01__horseshoe_mustache", "small_00__clean_shaven"  # small_01 has no hair of its own
+
+
+def _parquet(folder):
+    return pd.read_parquet(next(folder.iterdir()) if folder.is_dir() else folder)
+
+
+def test_a_drooping_mustache_is_one_named_segment_and_a_shaved_chin_names_no_facial_hair(project, run_pipeline):
+    local = project / "conf" / "local"
+    (local / "parameters_synthesize.yml").write_text(yaml.safe_dump({"synthesize": SMALL}))
+    bed = {"heads": None, "seed": 5, "variants": ["horseshoe_mustache", "clean_shaven"], "sheet": {"image_size": 48}}
+    (local / "parameters_testbed.yml").write_text(yaml.safe_dump({"testbed": bed}))
+    run_pipeline("synthesize")
+    run_pipeline("testbed")
+    (local / "parameters.yml").write_text(yaml.safe_dump({"avatars": [DROOPING, SHAVED]}))
+    run_pipeline("segment")
+
+    raw, out, report = (project / "data" / d for d in ("01_raw/avatars", "07_model_output", "08_reporting"))
+    truth = pd.read_parquet(raw / DROOPING / "ground_truth.parquet")["part"].to_numpy()
+    zone = pd.read_parquet(project / "data" / "03_primary" / DROOPING / "gaussian_regions.parquet")["region"].astype(str)
+    segments = _parquet(out / DROOPING / "segments.parquet")
+    members = _parquet(out / DROOPING / "segment_gaussians.parquet")
+    assert (segments["name"] == "mustache").sum() == 1, segments.groupby("name")["count"].sum().to_dict()
+    (mustache_id,) = segments.loc[segments["name"] == "mustache", "segment_id"]
+    clusters = _parquet(out / DROOPING / "clusters.parquet")
+    keys = np.array([f"c{c}_s{k}" for c, k in zip(clusters["channel"], clusters["cluster"], strict=True)])
+    named = keys == mustache_id
+    assert named.sum() == (members["segment_id"] == mustache_id).sum()
+    droop = (truth == "mustache") & (zone.to_numpy() != "mustache_zone")
+    assert droop.sum() >= 10  # the style runs out of its zone past the mouth corners
+    assert named[droop].mean() >= 0.7, f"the mustache holds {named[droop].mean():.2f} of its tails outside the zone"
+    scores = json.loads((report / DROOPING / "segmentation_scores.json").read_text())
+    assert scores["named_iou"]["mustache"] >= 0.7, scores["named_iou"]
+
+    shaved = json.loads((report / SHAVED / "segmentation_scores.json").read_text())
+    head = len(pd.read_parquet(raw / SHAVED / "ground_truth.parquet"))
+    wrong = shaved["named_without_truth"]["beard"] + shaved["named_without_truth"]["mustache"]
+    assert wrong <= 0.01 * head, shaved["named_without_truth"]
