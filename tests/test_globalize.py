@@ -1,4 +1,4 @@
-"""globalize / localize: DESIGN section 2 exactly, hand-checked, and round trips."""
+"""globalize / localize: docs/architecture.md ("Avatar representation") exactly, hand-checked, and round trips."""
 
 from __future__ import annotations
 

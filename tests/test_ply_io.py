@@ -1,4 +1,4 @@
-"""PLY <-> Gaussian table: bit-exact round trips, DESIGN property order, clear errors."""
+"""PLY <-> Gaussian table: bit-exact round trips, the property order of docs/architecture.md, clear errors."""
 
 from __future__ import annotations
 

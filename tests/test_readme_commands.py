@@ -1,7 +1,7 @@
-"""Every shell command of the README runs as written, through the real CLI, in a throwaway copy of the project.
+"""Every shell command of the README and of docs/*.md runs as written, through the real CLI, in a throwaway copy of the project.
 
-Commands come from the README's ```bash blocks (every line there must be a known form: an unknown one
-fails) and from its inline `make <target>` mentions. The demo avatars' ids and part names are swapped
+Commands come from the ```bash blocks of README.md and of every page of docs/ (every line there must be a
+known form: an unknown one fails) and from their inline `make <target>` mentions. The demo avatars' ids and part names are swapped
 for the tiny test avatars' by the explicit tables below, and the copy's ``conf/local`` holds the tiny
 parameters of the pipeline tests, so the commands themselves stay as written.
 
@@ -11,7 +11,14 @@ parameters of the pipeline tests, so the commands themselves stay as written.
   of 127.0.0.1, and terminated;
 - ``make <target>`` is expanded with ``make -n`` (the venv set-up skipped) and its recipe's lines are
   run as commands themselves (``MAKE_TARGETS: recipe``), or only dry-run where running it would recurse
-  or take long (``dry-run``: ``make test`` runs this very suite, ``make benchmark`` takes minutes).
+  or take long (``dry-run``: ``make test`` runs this very suite, ``make benchmark`` takes minutes);
+- ``jupyter execute notebooks/...`` runs the notebook in the copy (after the pipelines it reads) with the
+  installed ``jupyter`` and checks the executed copy it writes;
+- ``python3 -m venv .venv`` runs as written, in the copy;
+- ``pip install ...`` is *checked*, not run: it would change the environment this suite runs in, and
+  PyTorch's wheel indexes need the network. Every extra it names must be in ``pyproject.toml``, every
+  requirements file in the repository, every bare package a dependency of ``pyproject.toml``, and an
+  ``--index-url`` one of PyTorch's (``/whl/cpu`` or ``/whl/cu<NNN>``).
 
 A command that appears twice runs once.
 """
@@ -30,6 +37,7 @@ import socket
 import subprocess
 import sys
 import time
+import tomllib
 import urllib.request
 from collections.abc import Callable
 from importlib.metadata import entry_points
@@ -40,12 +48,17 @@ import mlflow
 import pytest
 import yaml
 from kedro.framework.cli.cli import KedroCLI
+from packaging.requirements import Requirement
 
 from tests.pipelines.conftest import TINY, TINY_SEGMENT, TINY_SWEEP, _merge
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 README = PROJECT_ROOT / "README.md"
+DOCS = sorted((PROJECT_ROOT / "docs").glob("*.md"))
+PYPROJECT = tomllib.loads((PROJECT_ROOT / "pyproject.toml").read_text())
 VENV = Path(sys.prefix)
+README_MAX_LINES = 250
+RUN_TIMEOUT_S = 900  # a command run in a process of its own that takes longer fails instead of hanging the suite
 
 # --- substitutions: README (demo avatars) -> tiny test avatars -------------------------------------------
 AVATARS = {"demo_00": "tiny_00", "demo_01": "tiny_01", "demo_04": "tiny_00", "demo_05": "tiny_01"}
@@ -65,7 +78,9 @@ MAKE_TARGETS = {
     "view": "recipe",
     "realdata": "dry-run",  # links ../shared/realdata: tests/pipelines/test_real_heads.py runs the real heads
     "realheads": "dry-run",  # segment, swap, evaluate on the real heads: minutes
+    "lint": "dry-run",  # CI runs it itself (.ci/run), on the repository rather than this copy
 }
+TORCH_INDEX = re.compile(r"https://download\.pytorch\.org/whl/(cpu|cu\d+)")
 TINY_EVALUATE = {"image_size": 128, "timesteps": 2, "views": {"front": [0.0, 0.0]}, "classes": {"hair": ["hair"]}}
 SERVER_TIMEOUT_S = 180
 FILES = ("before_after.png", "animation.gif", "ground_truth_check.json")  # a transfer's pictures and check
@@ -134,7 +149,7 @@ def run_kedro(words: list[str], project: Path) -> None:
     if any(w.startswith("--runner") for w in words):
         env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
         command = [str(VENV / "bin" / "kedro"), *words[1:]]
-        done = subprocess.run(command, cwd=project, capture_output=True, text=True, env=env, check=False)
+        done = subprocess.run(command, cwd=project, capture_output=True, text=True, env=env, check=False, timeout=RUN_TIMEOUT_S)
         assert done.returncode == 0, f"{shlex.join(words)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
         return
     _end_mlflow_runs()
@@ -220,6 +235,66 @@ def run_shell(words: list[str], project: Path) -> None:
     subprocess.run(words, cwd=project, check=True, capture_output=True)
 
 
+def run_notebook(words: list[str], project: Path) -> None:
+    """``jupyter execute notebooks/<nb>.ipynb --output=<name>``: after the pipelines it reads, with the installed jupyter."""
+    for line in ("kedro run --pipelines=synthesize", "kedro run --pipelines=segment"):  # what the notebook loads
+        dispatch(line, project)
+    outputs = [w.split("=", 1)[1] for w in words if w.startswith("--output=")]
+    assert len(outputs) == 1, f"{shlex.join(words)}: expected one --output=<name> (the executed copy to look at)"
+    notebooks = [Path(w) for w in words[2:] if w.endswith(".ipynb")]
+    assert len(notebooks) == 1 and (PROJECT_ROOT / notebooks[0]).exists(), f"{shlex.join(words)}: no such notebook"
+    env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
+    command = [str(VENV / "bin" / "jupyter"), *words[1:]]
+    done = subprocess.run(command, cwd=project, capture_output=True, text=True, env=env, check=False, timeout=RUN_TIMEOUT_S)
+    assert done.returncode == 0, f"{shlex.join(words)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    executed = json.loads((project / notebooks[0].parent / f"{outputs[0]}.ipynb").read_text())
+    cells = [c for c in executed["cells"] if c["cell_type"] == "code"]
+    assert cells and all(c.get("execution_count") for c in cells), "the executed copy has cells that did not run"
+    assert not [o for c in cells for o in c["outputs"] if o["output_type"] == "error"]
+
+
+def create_venv(words: list[str], project: Path) -> None:
+    """``python3 -m venv .venv``, as written, in the copy."""
+    assert words[1:] == ["-m", "venv", ".venv"], words
+    subprocess.run(words, cwd=project, check=True, capture_output=True, timeout=RUN_TIMEOUT_S)
+    assert (project / ".venv" / "bin" / "python").exists()
+
+
+def _declared(name: str) -> bool:
+    """Whether ``name`` is a dependency (or an extra's) in pyproject.toml."""
+    project = PYPROJECT["project"]
+    declared = [*project["dependencies"], *(d for deps in project["optional-dependencies"].values() for d in deps)]
+    return any(Requirement(d).name.lower() == name.lower() for d in declared)
+
+
+def check_pip(words: list[str], project: Path) -> None:
+    """``pip install ...``, checked against the repository's own files (see the module docstring for why not run)."""
+    assert words[1] == "install", f"{shlex.join(words)}: only `pip install` is a known form"
+    args, flags = iter(words[2:]), {"--no-deps", "--require-hashes", "--quiet", "-q", "--upgrade"}
+    index = None
+    for arg in args:
+        if arg in flags:
+            continue
+        if arg == "--index-url":
+            index = next(args)
+            assert TORCH_INDEX.fullmatch(index), f"{shlex.join(words)}: --index-url {index} is not one of PyTorch's"
+        elif arg == "-e":
+            spec = next(args)
+            match = re.fullmatch(r"\.(?:\[([\w,-]+)\])?", spec)
+            assert match, f"{shlex.join(words)}: expected -e . or -e .[extra,...], found {spec}"
+            extras = set(filter(None, (match.group(1) or "").split(",")))
+            missing = extras - set(PYPROJECT["project"]["optional-dependencies"])
+            assert not missing, f"{shlex.join(words)}: pyproject.toml has no extra {sorted(missing)}"
+        elif arg == "-r":
+            path = next(args)
+            assert (PROJECT_ROOT / path).is_file(), f"{shlex.join(words)}: no {path} in the repository"
+        else:
+            requirement = Requirement(arg)
+            assert _declared(requirement.name), f"{shlex.join(words)}: {requirement.name} is not a dependency in pyproject.toml"
+    if index is not None:
+        assert [w for w in words[2:] if not w.startswith("-") and w != index] == ["torch"], "an --index-url is for torch alone"
+
+
 def environment(words: list[str], project: Path) -> None:
     """``source .venv/bin/activate``: the test already runs in the project's venv."""
     assert words[1:] == [".venv/bin/activate"], words
@@ -235,6 +310,9 @@ FORMS: dict[tuple[str, ...], Callable[[list[str], Path], None]] = {
     ("echo",): run_shell,
     ("cat",): run_shell,
     ("source",): environment,
+    ("jupyter", "execute"): run_notebook,
+    ("python3", "-m", "venv"): create_venv,
+    ("pip",): check_pip,
 }
 DONE: dict[tuple[str, ...], str | None] = {}  # command run -> None, or why it failed
 
@@ -269,6 +347,7 @@ def readme_project(tmp_path_factory) -> Path:
         shutil.copy(PROJECT_ROOT / name, root)
     (root / "src").mkdir()  # the package itself is the installed one
     shutil.copytree(PROJECT_ROOT / "conf" / "base", root / "conf" / "base")
+    shutil.copytree(PROJECT_ROOT / "notebooks", root / "notebooks")
     (root / "conf" / "local").mkdir()
     shutil.copy(PROJECT_ROOT / "conf" / "logging.yml", root / "conf")
     conf = PROJECT_ROOT / "conf" / "base"
@@ -295,12 +374,21 @@ def project(readme_project, monkeypatch) -> Path:
     return readme_project
 
 
-COMMANDS = readme_commands(README.read_text())
+README_COMMANDS = readme_commands(README.read_text())
+DOC_COMMANDS = {doc.name: readme_commands(doc.read_text()) for doc in DOCS}
+COMMANDS = list(dict.fromkeys([*README_COMMANDS, *(line for lines in DOC_COMMANDS.values() for line in lines)]))
 
 
 def test_the_readme_shows_each_kind_of_command():
-    starts = {line.split()[0].split("/")[-1] + " " + line.split()[1] for line in COMMANDS}
+    starts = {line.split()[0].split("/")[-1] + " " + line.split()[1] for line in README_COMMANDS}
     assert {"kedro run", "faceparts-pipeline swap", "kedro viz", "mlflow ui", "make demo", "make test"} <= starts, starts
+
+
+def test_the_readme_is_short_and_the_docs_show_commands():
+    lines = len(README.read_text().splitlines())
+    assert lines <= README_MAX_LINES, f"README.md has {lines} lines; keep it to {README_MAX_LINES} and move reference to docs/"
+    assert DOCS and any(DOC_COMMANDS.values()), "docs/*.md show no ```bash commands"
+    assert any("--runner-params" in line for line in COMMANDS), "--runner-params must be shown in a tested ```bash block"
 
 
 @pytest.mark.parametrize("line", COMMANDS, ids=COMMANDS)

@@ -1,4 +1,4 @@
-# The built-in demo avatars (DESIGN section 5). Avatar ids are <prefix><index:02d>.
+# The built-in demo avatars (docs/architecture.md, "The built-in demo avatars"). Avatar ids are <prefix><index:02d>.
 # Changing `count` or `prefix` changes the pipelines' namespaces: they are read when the
 # pipelines are built, so set them here (or in conf/local), not with --params.
 synthesize:

@@ -1,6 +1,6 @@
 """The one typed table of Gaussians that every stage reads and writes.
 
-Columns follow the GaussianAvatars PLY (DESIGN section 2) in storage form: triangle-local (or
+Columns follow the GaussianAvatars PLY (docs/architecture.md, "Avatar representation") in storage form: triangle-local (or
 global, for plain 3DGS) positions, logit opacity, log scale, unnormalised w-x-y-z quaternions.
 ``binding`` is the parent triangle as int32 and exists only for rigged avatars. The avatar id, SH
 degree and the checksum of the source file travel in ``DataFrame.attrs``, which pandas stores in

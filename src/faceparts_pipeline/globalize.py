@@ -1,4 +1,4 @@
-"""Triangle-local <-> global Gaussians (DESIGN section 2, GaussianAvatars' convention).
+"""Triangle-local <-> global Gaussians (docs/architecture.md, "Avatar representation": GaussianAvatars' convention).
 
 Each face at a timestep has a frame: centre ``c``, rotation ``R = [a0|a1|a2]`` and scale ``k``.
 Local -> global: ``mu' = k R mu + c``, ``scale' = exp(s) k``, ``q' = q_R (x) normalize(q)``.

@@ -1,7 +1,7 @@
 """GaussianAvatars / 3DGS ``point_cloud.ply`` <-> Gaussian table, bit-exact both ways.
 
 plyfile does the PLY parsing; this module checks that the file holds what a Gaussian avatar
-must (DESIGN section 2) and names the file and property when it does not. For the common case (binary
+must (docs/architecture.md, "Avatar representation") and names the file and property when it does not. For the common case (binary
 little-endian, scalar properties only: every GaussianAvatars / 3DGS export) plyfile parses the header
 and the records are a zero-copy ``np.frombuffer`` view of the bytes after it, at memory speed;
 ``PlyData.read`` on an in-memory stream would otherwise take plyfile's element-by-element path

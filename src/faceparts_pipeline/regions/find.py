@@ -2,10 +2,10 @@
 
 :func:`find_regions` renders the neutral head from a few framed views, finds MediaPipe's landmarks,
 lifts them onto the mesh (or, for a plain capture, onto its Gaussians) and grows the region
-vocabulary of DESIGN section 8 over the surface. Regions the rig already has (demo heads, FLAME
-masks) keep priority, renamed through :data:`RIG_REGION_MAP`: a region the rig has is taken whole from
-the rig, and the landmarks fill the regions it lacks (faces the landmarks put in a region the rig has
-become ``skin``).
+vocabulary (docs/architecture.md, "Real heads, cameras, regions") over the surface. Regions the rig
+already has (demo heads, FLAME masks) keep priority, renamed through :data:`RIG_REGION_MAP`: a region
+the rig has is taken whole from the rig, and the landmarks fill the regions it lacks (faces the
+landmarks put in a region the rig has become ``skin``).
 The result converts to a parquet-friendly table and back, and to a :class:`Rig` whose ``regions``
 hold the found regions, so the segment catalog and the swap stage use them unchanged.
 """

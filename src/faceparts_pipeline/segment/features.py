@@ -1,4 +1,4 @@
-"""The disentangler's inputs and targets (DESIGN section 3, the paper's "Experiments").
+"""The disentangler's inputs and targets (docs/architecture.md, "The method"; the paper's "Experiments").
 
 Inputs: global centres mapped to [0, 1]^3 by the avatar's bounding box. Targets (56 values): unit
 quaternion with w >= 0 (4), scale normalised per point (3), sigmoid opacity (1) and the 48 SH
