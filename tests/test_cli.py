@@ -10,7 +10,7 @@ from kedro.framework.cli.project import run as kedro_run
 from faceparts_pipeline.__main__ import main
 from faceparts_pipeline.cli import cli, comma_split_hint, run, split_segments, swap
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.pipelines.swap.nodes import _pick_segments, plan_transfers
+from faceparts_pipeline.swap.plan import pick_segments, plan_transfers
 
 COMMA_FORM = "swap.source=demo_04,swap.segments=[mustache,left_eyebrow],swap.target=demo_05"
 WORKING = (
@@ -70,9 +70,9 @@ def test_segments_joined_with_plus_are_several_segments():
 
 def test_an_unknown_segment_names_the_avatar_and_the_command_that_takes_several():
     segments = pd.DataFrame({"segment_id": ["c0_s0", "c1_s0"], "name": ["hair", "skin"]})
-    assert _pick_segments(segments, ["skin", "c0_s0"], "demo_01") == ["c1_s0", "c0_s0"]
+    assert pick_segments(segments, ["skin", "c0_s0"], "demo_01") == ["c1_s0", "c0_s0"]
     with pytest.raises(AvatarInputError) as info:
-        _pick_segments(segments, ["mustache"], "demo_01")
+        pick_segments(segments, ["mustache"], "demo_01")
     message = str(info.value)
     assert message.startswith("demo_01.segments, field 'name'") and "'mustache'" in message and "['hair', 'skin']" in message
     assert "swap.segments=a+b" in message and "faceparts-pipeline swap --source demo_01 --segments a b" in message

@@ -13,8 +13,6 @@ never reaches the project; ``run`` here says so and prints the two forms that wo
 from __future__ import annotations
 
 import copy
-import re
-import shlex
 from pathlib import Path
 from typing import Any
 
@@ -25,39 +23,9 @@ from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 from kedro.utils import find_kedro_project
 
-PROG = "faceparts-pipeline"
-# `kedro run --params` key -> `faceparts-pipeline swap` option, for the suggested command
-SWAP_OPTIONS = {
-    "source": "--source",
-    "target": "--target",
-    "strategy": "--strategy",
-    "n": "--n",
-    "o": "--o",
-    "timestep": "--timestep",
-}
-SEGMENT_SEPARATORS = re.compile(r"[+,]")
+from faceparts_pipeline.swap.plan import PROJECT_COMMAND, split_segments, swap_command_line
 
-
-def split_segments(values: list[str] | tuple[str, ...] | str) -> list[str]:
-    """Segment names from ``a b``, ``a+b`` or ``a,b`` (any mix), brackets and quotes dropped, order kept."""
-    items = [values] if isinstance(values, str) else list(values)
-    names = [part.strip(" []'\"") for item in items for part in SEGMENT_SEPARATORS.split(str(item))]
-    return list(dict.fromkeys(n for n in names if n))
-
-
-def swap_command_line(pairs: dict[str, str], segments: list[str]) -> str:
-    """The ``faceparts-pipeline swap`` command equivalent to ``--params`` key=value pairs (placeholders where missing)."""
-    words = [PROG, "swap", "--source", pairs.get("swap.source", "<source>"), "--segments", *segments]
-    words += ["--target", pairs.get("swap.target", "<target>")]
-    for key, option in SWAP_OPTIONS.items():
-        if key not in ("source", "target") and f"swap.{key}" in pairs:
-            words += [option, pairs[f"swap.{key}"]]
-    if str(pairs.get("swap.hair_transplant", "")).lower() == "true":
-        words.append("--hair-transplant")
-    rest = [f"{k}={v}" for k, v in pairs.items() if not k.startswith("swap.")]
-    if rest:
-        words += ["--params", ",".join(rest)]
-    return shlex.join(words)
+PROG = PROJECT_COMMAND
 
 
 def comma_split_hint(value: str) -> str | None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from faceparts_pipeline.pipelines.swap.nodes import DEFAULTS, plan_transfers
+from faceparts_pipeline.swap.plan import DEFAULTS, plan_transfers
 
 
 def test_command_line_transfer_wins_and_gets_defaults():

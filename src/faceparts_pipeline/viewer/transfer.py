@@ -1,8 +1,8 @@
 """The viewer's transfer panel behind the buttons: preview with the swap pipeline's code, save with the pipeline.
 
-A preview plans the transfer with :func:`faceparts_pipeline.pipelines.swap.nodes.plan_transfers` and
-merges it with :func:`~faceparts_pipeline.pipelines.swap.nodes.edit_avatar`, the functions the swap
-pipeline's ``run_transfers`` node calls; saving runs the swap pipeline itself through a
+A preview plans the transfer with :func:`faceparts_pipeline.swap.plan.plan_transfers` and merges it
+with :func:`~faceparts_pipeline.swap.plan.edit_avatar`, the functions the swap pipeline's nodes call;
+saving runs the swap pipeline itself through a
 ``KedroSession`` with the same ``swap.*`` runtime parameters that the shown command passes, so a
 transfer chosen by eye is written (versioned, with its pictures) exactly as
 ``kedro run --pipelines=swap --params ...`` writes it.
@@ -21,9 +21,8 @@ import pandas as pd
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
-from faceparts_pipeline.cli import swap_command_line
-from faceparts_pipeline.pipelines.swap.nodes import edit_avatar, plan_transfers, source_piece
 from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.swap.plan import edit_avatar, plan_transfers, source_piece, swap_command_line
 from faceparts_pipeline.swap.transfer import STRATEGIES
 from faceparts_pipeline.viewer.catalog import AvatarData
 

@@ -7,22 +7,17 @@ writes Table 1 and the picture from every target's readings.
 
 from __future__ import annotations
 
-from functools import partial, update_wrapper
-
 from kedro.pipeline import Pipeline, node
 
+from faceparts_pipeline.pipelines.bind import bind
 from faceparts_pipeline.pipelines.evaluate import nodes
-
-
-def _bind(func, **kwargs):
-    return update_wrapper(partial(func, **kwargs), func)
 
 
 def create_pipeline(avatar_ids: list[str]) -> Pipeline:
     """The paper's transfer evaluation over ``avatar_ids`` (their segments come from the segment pipeline)."""
     steps = [
         node(
-            _bind(nodes.plan_evaluation, avatar_ids=avatar_ids),
+            bind(nodes.plan_evaluation, avatar_ids=avatar_ids),
             ["params:evaluate", *[f"{a}.segments" for a in avatar_ids], *[f"{a}.rig" for a in avatar_ids]],
             "evaluation_plan",
             name="plan_evaluation",
@@ -31,7 +26,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
     for avatar in avatar_ids:
         steps.append(
             node(
-                _bind(nodes.prepare_source, avatar=avatar),
+                bind(nodes.prepare_source, avatar=avatar),
                 ["evaluation_plan", f"{avatar}.rig", f"{avatar}.segment_gaussians"],
                 f"{avatar}.evaluation_part",
                 name="prepare_evaluation_source",
@@ -42,7 +37,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
         sources = [a for a in avatar_ids if a != avatar]
         steps += [
             node(
-                _bind(nodes.render_target, avatar=avatar, sources=sources),
+                bind(nodes.render_target, avatar=avatar, sources=sources),
                 [
                     "evaluation_plan",
                     "params:evaluate",

@@ -18,102 +18,18 @@ from kedro.io.core import generate_timestamp
 from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
-from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
 from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.swap.parts import chosen_gaussians, neutral_rig
-from faceparts_pipeline.swap.transfer import TransferResult, check_topology, landing_fraction, merge_segment, transplant_rig
+from faceparts_pipeline.swap.check import describe_check, regions_by_part, transfer_check
+from faceparts_pipeline.swap.parts import neutral_rig
+from faceparts_pipeline.swap.plan import edit_avatar, source_piece
 
 log = logging.getLogger(__name__)
-# used where neither conf nor the command line says (``--params "swap.source=..."`` replaces the
-# whole ``swap`` mapping, so these must not live only in parameters_swap.yml)
-DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": False, "timestep": None}
-
-
-def plan_transfers(params: dict[str, Any], *, avatar_ids: list[str] | None = None) -> list[dict[str, Any]]:
-    """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``.
-
-    With ``avatar_ids`` (the pipeline's), a source or target outside them is an error here: no
-    per-target unit would run it.
-    """
-    defaults = {k: v if params.get(k) is None else params[k] for k, v in DEFAULTS.items()}
-    if params.get("source") and params.get("target") and params.get("segments"):
-        plan = [{"source": params["source"], "segments": params["segments"], "target": params["target"]}]
-    else:
-        plan = list(params.get("transfers") or [])
-    out = []
-    for i, item in enumerate(plan):
-        transfer = {**defaults, **{k: v for k, v in item.items() if v is not None}}
-        for key in ("source", "segments", "target"):
-            if not transfer.get(key):
-                raise ValueError(f"swap transfer {i}: parameter '{key}' is missing ({item})")
-        segments = transfer["segments"]  # "mustache+left_eyebrow" (what --params can carry) or a list
-        transfer["segments"] = (
-            [s.strip() for s in segments.split("+") if s.strip()] if isinstance(segments, str) else [str(s) for s in segments]
-        )
-        if transfer["source"] == transfer["target"]:
-            raise ValueError(f"swap transfer {i}: source and target are both '{transfer['source']}'")
-        for key in ("source", "target") if avatar_ids is not None else ():
-            _configured(avatar_ids, transfer[key])
-        transfer["name"] = f"{transfer['source']}__{'+'.join(transfer['segments'])}__{transfer['target']}"
-        out.append(transfer)
-    if not out:
-        raise ValueError("swap: no transfer given; set swap.transfers or swap.source, swap.segments and swap.target")
-    return out
-
-
-def _configured(avatar_ids: list[str], avatar: str) -> None:
-    if avatar not in avatar_ids:
-        raise ValueError(f"swap: avatar '{avatar}' is not configured (parameters 'avatars'); known: {sorted(avatar_ids)}")
-
-
-def _pick_segments(segments: pd.DataFrame, wanted: list[str], avatar: str) -> list[str]:
-    ids: list[str] = []
-    for item in wanted:
-        match = segments[(segments["segment_id"] == item) | (segments["name"] == item)]
-        if match.empty:
-            names = sorted(set(segments["name"]))
-            raise AvatarInputError(
-                f"{avatar}.segments",
-                "name",
-                f"swap: avatar '{avatar}' has no segment named or numbered '{item}' (names: {names}); several segments "
-                f"go as swap.segments=a+b or `faceparts-pipeline swap --source {avatar} --segments a b --target <avatar>`",
-            )
-        ids += match["segment_id"].tolist()
-    return list(dict.fromkeys(ids))
-
-
-def source_piece(
-    transfer: dict[str, Any], segments: pd.DataFrame, segment_gaussians: pd.DataFrame, avatar: str
-) -> dict[str, Any]:
-    """One transfer's piece of its source: the chosen segment ids, their names and their Gaussians."""
-    chosen = _pick_segments(segments, transfer["segments"], avatar)
-    return {
-        "segments": chosen,
-        "names": sorted(set(segments.set_index("segment_id").loc[chosen, "name"])),
-        "gaussians": chosen_gaussians(segment_gaussians, chosen, avatar),
-    }
-
-
-def edit_avatar(
-    transfer: dict[str, Any], piece: dict[str, Any], source_rig: Rig | None, point_cloud: pd.DataFrame, target_rig: Rig
-) -> tuple[TransferResult, Rig]:
-    """One planned transfer (a :func:`plan_transfers` item) of a :func:`source_piece` onto the target.
-
-    Returns the merge result (its avatar named after the transfer) and the rig it animates with. The
-    viewer's live preview calls this too, so what it shows is what the pipeline writes.
-    """
-    check_topology(source_rig, target_rig, transfer["source"], transfer["target"])
-    segment = piece["gaussians"]
-    result = merge_segment(point_cloud, segment, transfer["strategy"], int(transfer["n"]), float(transfer["o"]))
-    edited_rig = target_rig
-    if transfer["hair_transplant"]:
-        edited_rig = transplant_rig(source_rig, target_rig, segment[gt.BINDING].to_numpy())
-    result.merged.attrs[gt.ATTR_AVATAR] = transfer["name"]
-    return result, edited_rig
+# the model outputs of a transfer, in transfer_onto's order (its check and pictures follow)
+MODEL_FILES = ("point_cloud.ply", "rig.npz", "global.ply", "changes.parquet")
 
 
 def prepare_source(
@@ -150,70 +66,40 @@ def transfer_onto(
     avatar: str,
     sources: list[str],
 ) -> tuple[dict, dict, dict, dict, dict, dict, dict]:
-    """Every planned transfer onto ``avatar``: merged avatar (+ rig), a global PLY, per-triangle changes,
-    a check, a before/after sheet and an animation.
+    """Every planned transfer onto ``avatar`` (``parts``: :func:`prepare_source`'s, one per avatar of ``sources``).
 
-    ``parts`` are :func:`prepare_source`'s, one per avatar of ``sources``. Model outputs are keyed
-    ``<transfer>/<file>/<version>``, Kedro's own versioned layout, the check and pictures
-    ``<transfer>/<version>``, so a rerun keeps the earlier results.
+    Outputs: merged avatar, rig, global PLY, per-triangle changes keyed ``<transfer>/<file>/<version>`` (Kedro's
+    versioned layout), then check, before/after sheet, animation keyed ``<transfer>/<version>``: reruns keep both.
     """
     version = generate_timestamp()
     by_source = dict(zip(sources, parts, strict=True))
     outputs: tuple[dict, ...] = tuple({} for _ in range(7))
-    merged_plys, merged_rigs, global_plys, changes, checks, sheets, animations = outputs
     mine = [t for t in plan if t["target"] == avatar]
     if not mine:
         return outputs
-    part_regions: dict[str, list[str]] = {}
-    for region, part in semantic["regions"].items():
-        part_regions.setdefault(part, []).append(region)
+    part_regions = regions_by_part(semantic["regions"])
     regioned = rig_with_regions(rig, result_from_table(regions, f"{avatar}.regions")) if rig is not None else None
     for transfer in mine:
-        source, target, name = transfer["source"], transfer["target"], transfer["name"]
-        src = by_source[source]
+        name, src = transfer["name"], by_source[transfer["source"]]
         piece = src["transfers"][name]
-        chosen, segment = piece["segments"], piece["gaussians"]
         result, edited_rig = edit_avatar(transfer, piece, src["rig"], point_cloud, rig)
         timestep = edited_rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
-        world = globalize(result.merged, edited_rig, timestep).drop(columns=gt.BINDING)
-        world.attrs.update({gt.ATTR_FRAME: "global"})
-        names = set(piece["names"])
-        expected = sorted({r for n in names for r in part_regions.get(n, []) if r in regioned.regions})
-        check = {
-            "source": source,
-            "target": target,
-            "segments": chosen,
-            "names": sorted(names),
-            "strategy": transfer["strategy"],
-            "transferred": len(result.transferred),
-            "removed": int(result.changes["removed"].sum()),
-            "dimmed": int(result.changes["dimmed"].sum()),
-            "expected_regions": expected,
-            "landing_fraction": landing_fraction(segment[gt.BINDING].to_numpy(), regioned, expected) if expected else None,
-            "hair_transplant": bool(transfer["hair_transplant"]),
-            "n": int(transfer["n"]),
-            "o": float(transfer["o"]),
-            "version": version,
-        }
-        if not expected:
-            check["landing_note"] = (
-                f"no landing check: the target has no regions for {sorted(names)} (it has {sorted(regioned.regions) or 'none'})"
-            )
-        landing = f"{100 * check['landing_fraction']:.1f}% land in {expected}" if expected else check["landing_note"]
-        log.info(
-            "%s: %d Gaussians in, %d removed, %d dimmed; %s",
-            name,
-            *(check[k] for k in ("transferred", "removed", "dimmed")),
-            landing,
-        )
-        merged_plys[f"{name}/point_cloud.ply/{version}"] = result.merged
-        merged_rigs[f"{name}/rig.npz/{version}"] = edited_rig
-        global_plys[f"{name}/global.ply/{version}"] = world
-        changes[f"{name}/changes.parquet/{version}"] = result.changes
-        checks[f"{name}/{version}"] = check
+        check = transfer_check(transfer, piece, result, regioned, part_regions, version)
+        log.info("%s: %s", name, describe_check(check))
         sheet, animation = draw_transfer(transfer, result.merged, edited_rig, point_cloud, rig, src["source_row"], render_params)
-        sheets[f"{name}/{version}"], animations[f"{name}/{version}"] = sheet, animation
+        models = (result.merged, edited_rig, _global_table(result.merged, edited_rig, timestep), result.changes)
+        for out, file, value in zip(outputs, MODEL_FILES, models, strict=False):  # the first four outputs
+            out[f"{name}/{file}/{version}"] = value
+        for out, value in zip(outputs[len(MODEL_FILES) :], (check, sheet, animation), strict=True):
+            out[f"{name}/{version}"] = value
     return outputs
+
+
+def _global_table(table: pd.DataFrame, rig: Rig, timestep: int) -> pd.DataFrame:
+    """The edited avatar as a plain global 3DGS table at ``timestep`` (for viewers)."""
+    world = globalize(table, rig, timestep).drop(columns=gt.BINDING)
+    world.attrs.update({gt.ATTR_FRAME: "global"})
+    return world
 
 
 def draw_transfer(  # noqa: PLR0913

@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-from functools import partial, update_wrapper
-
 from kedro.pipeline import Pipeline, node
 
+from faceparts_pipeline.pipelines.bind import bind
 from faceparts_pipeline.pipelines.swap import nodes
+from faceparts_pipeline.swap.plan import plan_transfers
 
 SOURCE_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
 OUTPUTS = ("swap_point_clouds", "swap_rigs", "swap_global_plys", "swap_changes", "swap_checks", "swap_sheets", "swap_animations")
-
-
-def _bind(func, **kwargs):
-    return update_wrapper(partial(func, **kwargs), func)
 
 
 def create_pipeline(avatar_ids: list[str]) -> Pipeline:
@@ -22,11 +18,11 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
     ``<avatar>.swap_part`` (in memory: passed from task to task on a cluster) carries what the
     transfers from an avatar need of it; ``<avatar>.transfer_onto`` loads that avatar and the parts.
     """
-    steps = [node(_bind(nodes.plan_transfers, avatar_ids=avatar_ids), "params:swap", "swap_plan", name="plan_transfers")]
+    steps = [node(bind(plan_transfers, avatar_ids=avatar_ids), "params:swap", "swap_plan", name="plan_transfers")]
     for avatar in avatar_ids:
         steps.append(
             node(
-                _bind(nodes.prepare_source, avatar=avatar),
+                bind(nodes.prepare_source, avatar=avatar),
                 ["swap_plan", *[f"{avatar}.{d}" for d in SOURCE_INPUTS], "params:render"],
                 f"{avatar}.swap_part",
                 name="prepare_source",
@@ -37,7 +33,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
         sources = [a for a in avatar_ids if a != avatar]
         steps.append(
             node(
-                _bind(nodes.transfer_onto, avatar=avatar, sources=sources),
+                bind(nodes.transfer_onto, avatar=avatar, sources=sources),
                 [
                     "swap_plan",
                     "params:segment.semantic",

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from functools import partial, update_wrapper
-
 from kedro.pipeline import Pipeline, node, pipeline
 
+from faceparts_pipeline.pipelines.bind import bind
 from faceparts_pipeline.pipelines.synthesize.nodes import draw_demo_avatar, synthesize_demo_avatar
 
 
@@ -13,7 +12,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
     """Writes each avatar's point cloud, rig and ground truth, then its pictures."""
     pipes = []
     for index, avatar_id in enumerate(avatar_ids):
-        func = update_wrapper(partial(synthesize_demo_avatar, avatar_id=avatar_id, index=index), synthesize_demo_avatar)
+        func = bind(synthesize_demo_avatar, avatar_id=avatar_id, index=index)
         template = Pipeline(
             [
                 node(func, inputs="params:synthesize", outputs=["point_cloud", "rig", "ground_truth"], name="synthesize_avatar"),
