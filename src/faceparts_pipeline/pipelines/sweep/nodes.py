@@ -21,16 +21,10 @@ from PIL import Image as PILImage  # noqa: E402
 from faceparts_pipeline import gaussian_table as gt  # noqa: E402
 from faceparts_pipeline.render.framing import cameras_from_params  # noqa: E402
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
-from faceparts_pipeline.render.visibility import avatar_shown_share, face_views  # noqa: E402
 from faceparts_pipeline.rig import Rig  # noqa: E402
-from faceparts_pipeline.segment.catalog import elongation  # noqa: E402
-from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS  # noqa: E402
-from faceparts_pipeline.segment.grouping import group_segments, needs_face_views, needs_views  # noqa: E402
-from faceparts_pipeline.segment.inputs import regions_of_gaussians  # noqa: E402
-from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs  # noqa: E402
-from faceparts_pipeline.segment.scores import segment_ids, segmentation_scores  # noqa: E402
+from faceparts_pipeline.segment.sweep import prepare_sweep, sweep_k  # noqa: E402
 from faceparts_pipeline.segment.sweep_grid import clustering_cells  # noqa: E402
-from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler  # noqa: E402
+from faceparts_pipeline.segment.train import TrainingConfig  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -50,72 +44,15 @@ def sweep_cells(
 
     Also returns every Gaussian's channel and segment for each k (segments of the first cell), for pictures.
     """
-    avatar = features.attrs.get(gt.ATTR_AVATAR, "") or global_gaussians.attrs.get(gt.ATTR_AVATAR, "")
-    xyz = features[INPUT_COLUMNS].to_numpy(np.float32)
-    targets = features[FEATURE_NAMES].to_numpy(np.float32)
-    world = global_gaussians[gt.POSITION].to_numpy(np.float64)
     cells = clustering_cells(segment, sweep)
-    region_of = regions_of_gaussians(point_cloud, rig, regions) if any(c.split for c in cells) else None
-    binding = global_gaussians[gt.BINDING].to_numpy() if gt.BINDING in global_gaussians.columns else None
-    faces = None if rig is None else rig.faces
-    timestep = global_gaussians.attrs.get("timestep")
-    vertices = None if rig is None else rig.vertices_at(rig.neutral_timestep if timestep is None else int(timestep))
+    prepared = prepare_sweep(features, global_gaussians, point_cloud, rig, cells, regions, ground_truth)
     training = TrainingConfig(**{**segment["training"], **sweep.get("training", {})})
-    truth = ground_truth["part"].astype(str).to_numpy() if ground_truth is not None else None
-    colours = gt.rgb_from_dc(point_cloud[gt.F_DC].to_numpy())
-    opacity = gt.opacity_of(point_cloud)
-    splat_elongation = elongation(point_cloud)
-    # the views the hair rule looks from, once per avatar
-    shown = avatar_shown_share(point_cloud, rig) if any(needs_views(c.segment) for c in cells) else None
-    face = face_views(point_cloud, rig) if any(needs_face_views(c.segment) for c in cells) else None
     rows, labels = [], {}
     for k in sweep["k"]:
-        model_config = DisentanglerConfig.from_dict({**segment["model"], "k": int(k)})
-        result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} k={k}")
-        channels = result.model.label(PointInputs.build(xyz, model_config))
-        for j, cell in enumerate(cells):
-            grouped = group_segments(
-                world,
-                channels,
-                cell.segment,
-                region_of,
-                binding=binding,
-                faces=faces,
-                vertices=vertices,
-                colours=colours,
-                opacity=opacity,
-                shown=shown,
-                elongation=splat_elongation,
-                coverage_votes=None if face is None else face.coverage_votes,
-            )
-            segments = segment_ids(grouped.channel, grouped.cluster)
-            row = {
-                "avatar": avatar,
-                "k": int(k),
-                "variant": cell.variant,
-                "eps": cell.eps,
-                "min_samples": cell.min_samples,
-                "method": grouped.method,
-                "noise": grouped.noise,
-                "split": cell.split,
-                "epochs": training.epochs,
-                "final_loss": result.loss_history[-1],
-                "channels_used": int((result.channel_usage > 0).sum()),
-                "num_segments": int(len(np.unique(segments[segments >= 0]))),
-                "noise_fraction": float(grouped.was_noise.mean()),  # before attachment
-                "dropped_fraction": float((grouped.cluster < 0).mean()),  # Gaussians in no segment
-                **{f"channel_usage_{c}": float(u) for c, u in enumerate(result.channel_usage)},
-            }
-            if truth is not None:
-                scores = segmentation_scores(grouped.channel, grouped.cluster, truth)
-                row.update({"ari_channels": scores["ari_channels"], "ari_segments": scores["ari_segments"]})
-                row.update({f"best_iou_{p}": v for p, v in scores["best_iou"].items()})
-                row["mean_best_iou"] = float(np.mean(list(scores["best_iou"].values())))
-            rows.append(row)
-            if j == 0:
-                labels[f"channel_k{k}"] = channels.astype(np.int64)
-                labels[f"segment_k{k}"] = segments
-        log.info("%s k=%d: %s", avatar, k, [(r["variant"], r["eps"], r["num_segments"]) for r in rows if r["k"] == k])
+        k_rows, k_labels = sweep_k(prepared, int(k), cells, segment["model"], training)
+        rows += k_rows
+        labels.update(k_labels)
+        log.info("%s k=%d: %s", prepared.avatar, k, [(r["variant"], r["eps"], r["num_segments"]) for r in k_rows])
     return pd.DataFrame(rows), pd.DataFrame(labels)
 
 
