@@ -8,27 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from faceparts_pipeline.demo import head_mesh as hm
-
-# Assigned in this order; a later region takes a face from an earlier one.
-REGION_ORDER = [
-    "skin",
-    "forehead",
-    "left_cheek",
-    "right_cheek",
-    "beard_zone",
-    "mustache_zone",
-    "lips",
-    "nose",
-    "left_brow",
-    "right_brow",
-    "scalp",
-    "left_ear",
-    "right_ear",
-    "neck",
-    "clothing",
-    "left_eye",
-    "right_eye",
-]
+from faceparts_pipeline.regions.vocabulary import REGION_ORDER
 
 
 def face_regions(mesh: hm.HeadMesh) -> dict[str, np.ndarray]:

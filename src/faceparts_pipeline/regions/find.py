@@ -28,7 +28,7 @@ from faceparts_pipeline.regions.grow import (
     GrowRules,
     face_frame,
     grow_regions,
-    mesh_pieces,
+    pieces_by_position,
 )
 from faceparts_pipeline.regions.landmarks import (
     DEFAULT_DISTANCE,
@@ -48,30 +48,12 @@ from faceparts_pipeline.regions.lift import (
     lift_landmarks,
     mesh_surface,
 )
+from faceparts_pipeline.regions.vocabulary import REGIONS
 from faceparts_pipeline.render.framing import head_frame
 from faceparts_pipeline.rig import Rig
 
 log = logging.getLogger(__name__)
 
-REGIONS: tuple[str, ...] = (
-    "scalp",
-    "forehead",
-    "left_brow",
-    "right_brow",
-    "left_eye",
-    "right_eye",
-    "nose",
-    "left_cheek",
-    "right_cheek",
-    "mustache_zone",
-    "lips",
-    "beard_zone",
-    "left_ear",
-    "right_ear",
-    "neck",
-    "clothing",
-    "skin",
-)
 # A rig's own region names -> the vocabulary. The demo head already speaks it; FLAME_masks.pkl names
 # the eyeballs "left/right_eyeball" and has regions too broad or too vague to name a part ("face",
 # "eye_region", "left/right_eye_region", "boundary"): those, GaussianAvatars' "teeth" and any name not
@@ -174,7 +156,7 @@ def _surface_and_pieces(table: pd.DataFrame, rig: Rig | None) -> tuple[Surface, 
             raise AvatarInputError(
                 table.attrs.get(gt.ATTR_SOURCE) or None, "binding_0", "a rigged avatar needs its rig for regions"
             )
-        return mesh_surface(rig, frame), mesh_pieces(rig.faces, rig.vertices_at(rig.neutral_timestep))
+        return mesh_surface(rig, frame), pieces_by_position(rig.faces, rig.vertices_at(rig.neutral_timestep))
     return gaussian_surface(table, frame), None
 
 

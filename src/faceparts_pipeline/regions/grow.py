@@ -32,9 +32,9 @@ from matplotlib.path import Path as PolygonPath
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from faceparts_pipeline.demo.regions import REGION_ORDER
 from faceparts_pipeline.regions.landmarks import landmark_indices, landmark_sets
 from faceparts_pipeline.regions.lift import LiftedLandmarks, Surface
+from faceparts_pipeline.regions.vocabulary import REGION_ORDER
 
 # assignment order: a later region takes an element from an earlier one (the demo heads' own order)
 PRIORITY = list(REGION_ORDER)
@@ -192,7 +192,7 @@ def _hull(points: np.ndarray) -> np.ndarray:
     return points[ConvexHull(points).vertices]
 
 
-def mesh_pieces(faces: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+def pieces_by_position(faces: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Connected piece of every face (faces sharing a vertex position are joined, so seams do not split)."""
     _, canonical = np.unique(np.round(np.asarray(vertices, dtype=np.float64), 9), axis=0, return_inverse=True)
     f = canonical.reshape(-1)[faces]

@@ -9,7 +9,7 @@ import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, TorchModelDataset
-from faceparts_pipeline.demo.regions import REGION_ORDER
+from faceparts_pipeline.regions.vocabulary import REGION_ORDER
 from faceparts_pipeline.segment.catalog import SEGMENT_COLUMNS
 from faceparts_pipeline.segment.checkpoint import relabel
 from tests.pipelines.conftest import latest_run, tracking_client
