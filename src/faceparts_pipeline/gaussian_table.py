@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
 
 from faceparts_pipeline.errors import AvatarInputError
 
@@ -63,14 +62,6 @@ def float_columns(sh_degree: int) -> list[str]:
 def table_columns(sh_degree: int, has_binding: bool) -> list[str]:
     """All columns of a Gaussian table, in order."""
     return float_columns(sh_degree) + ([BINDING] if has_binding else [])
-
-
-def arrow_schema(sh_degree: int, has_binding: bool) -> pa.Schema:
-    """The Arrow schema of a Gaussian table: float32 everywhere, int32 binding."""
-    fields = [pa.field(name, pa.float32(), nullable=False) for name in float_columns(sh_degree)]
-    if has_binding:
-        fields.append(pa.field(BINDING, pa.int32(), nullable=False))
-    return pa.schema(fields)
 
 
 def sh_degree_of(table: pd.DataFrame) -> int:

@@ -42,10 +42,9 @@ from sklearn.cluster import DBSCAN, HDBSCAN
 from sklearn.neighbors import NearestNeighbors
 
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.segment.surface import auto_rings, face_adjacency, face_step, mesh_pieces, surface_components
+from faceparts_pipeline.segment.surface import NOISE, auto_rings, face_adjacency, face_step, mesh_pieces, surface_components
 
 log = logging.getLogger(__name__)
-NOISE = -1
 METHODS = ("dbscan", "surface", "hdbscan")
 NOISE_MODES = ("attach", "keep", "drop")
 EPS_RULES = ("auto", "knee")

@@ -23,7 +23,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from sklearn.neighbors import NearestNeighbors
 
-NOISE = -1
+NOISE = -1  # the cluster id of a Gaussian in no cluster (segment.cluster and the rest import it from here)
 MAX_AUTO_RINGS = 32  # a channel too sparse for more is left to its noise rule
 
 
