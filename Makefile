@@ -1,5 +1,5 @@
 # make demo: set up .venv if needed, then run the demo end to end.
-# make test: same set-up, then the test suite.
+# make test: same set-up, then the test suite. make lint: ruff, the import-layer contracts, vulture.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -37,9 +37,12 @@ chromium:
 			{ apt-get update >/dev/null && apt-get install -y --no-install-recommends chromium >/dev/null; }; \
 		else echo "chromium is missing: install it (e.g. sudo apt-get install chromium) for the viewer's browser test"; fi; }
 
+# style, the import layers of pyproject's [tool.importlinter] (docs/architecture.md, "Layers") and dead code
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports
+	$(VENV)/bin/vulture
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/render.py
