@@ -9,6 +9,7 @@ import pandas as pd
 from kedro.io.core import get_filepath_str
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
+from faceparts_pipeline.formats.avatar_folder import GAUSSIANS_ORDER, LAM, OWN, SPLAT, first_present
 from faceparts_pipeline.lam import find_lam, read_lam_folder
 from faceparts_pipeline.ply_io import read_gaussian_ply, write_gaussian_ply
 from faceparts_pipeline.splat_formats import read_splat
@@ -18,9 +19,9 @@ class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
     """Loads a Gaussian PLY into the typed table of :mod:`faceparts_pipeline.gaussian_table`.
 
     The avatar id defaults to the PLY's folder name (``data/01_raw/avatars/<id>/point_cloud.ply``).
-    SuperSplat compressed PLYs are decoded transparently. Loading falls back in this order:
-    ``point_cloud.ply`` > an antimatter15 ``point_cloud.splat`` beside it > a LAM avatar in the same
-    folder (a ``*.zip`` holding ``skin.glb`` + ``offset.ply``, or those two unpacked), read by
+    SuperSplat compressed PLYs are decoded transparently. Which file of the folder it reads is
+    :data:`~faceparts_pipeline.formats.avatar_folder.GAUSSIANS_ORDER`: ``point_cloud.ply`` > an antimatter15
+    ``point_cloud.splat`` beside it > a LAM avatar in the same folder, read by
     :func:`faceparts_pipeline.lam.read_lam` with the clip ``arkit_clip.json`` beside it, else ``lam_clip``,
     else the project's own; :class:`RigDataset` reads the same LAM avatar into the matching rig.
 
@@ -53,19 +54,25 @@ class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
         return read_gaussian_ply(data, source, avatar_id=avatar)
 
     def load(self) -> pd.DataFrame:
-        splat = self._filepath.with_suffix(".splat")
-        if self._version is None and not self._fs.exists(get_filepath_str(self._filepath, self._protocol)):
-            path = get_filepath_str(splat, self._protocol)
-            if self._fs.exists(path):
-                with self._fs.open(path, mode="rb") as handle:
-                    return self._decode(handle.read(), path)
-            if self._protocol == "file":
-                folder = Path(get_filepath_str(self._filepath.parent, self._protocol))
-                avatar = self._avatar_id or folder.name
-                lam = read_lam_folder(folder, self._lam_clip, self._lam_timesteps, avatar)
-                if lam is not None:
-                    return lam[0]
-        return super().load()
+        if self._version is not None:
+            return super().load()
+        source = first_present(GAUSSIANS_ORDER, self._present)
+        if source == SPLAT:
+            path = get_filepath_str(self._filepath.with_suffix(".splat"), self._protocol)
+            with self._fs.open(path, mode="rb") as handle:
+                return self._decode(handle.read(), path)
+        if source == LAM:
+            folder = Path(get_filepath_str(self._filepath.parent, "file"))
+            return read_lam_folder(folder, self._lam_clip, self._lam_timesteps, self._avatar_id or folder.name)[0]
+        return super().load()  # the own PLY, or the missing-file error naming it
+
+    def _present(self, source: str) -> bool:
+        """Whether the folder holds ``source`` (an :mod:`~faceparts_pipeline.formats.avatar_folder` name)."""
+        if source == OWN:
+            return self._fs.exists(get_filepath_str(self._filepath, self._protocol))
+        if source == SPLAT:
+            return self._fs.exists(get_filepath_str(self._filepath.with_suffix(".splat"), self._protocol))
+        return self._protocol == "file" and find_lam(get_filepath_str(self._filepath.parent, "file")) is not None
 
     def _encode(self, data: pd.DataFrame) -> bytes:
         return write_gaussian_ply(data)
@@ -73,11 +80,7 @@ class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
     def _exists(self) -> bool:
         if super()._exists():
             return True
-        return (
-            self._version is None
-            and self._protocol == "file"
-            and find_lam(get_filepath_str(self._filepath.parent, "file")) is not None
-        )
+        return self._version is None and self._present(LAM)
 
     def _describe(self) -> dict[str, Any]:
         return {

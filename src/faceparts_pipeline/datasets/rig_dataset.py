@@ -7,7 +7,8 @@ when the avatar needs them); a LAM avatar in the folder (a ``*.zip`` holding ``s
 ``offset.ply``, or the two unpacked), its head mesh posed by ``arkit_clip.json`` beside it, else by
 ``lam_clip``, else by the project's own clip, over ``lam_timesteps`` (the same LAM avatar that
 :class:`AvatarPLYDataset` reads, with the same binding); and for a plain 3DGS ``point_cloud.ply``
-(no ``binding_0``), ``None``. So: rig.npz > flame_param.npz > LAM > plain 3DGS.
+(no ``binding_0``), ``None``. So: rig.npz > flame_param.npz > LAM > plain 3DGS, the order of
+:data:`faceparts_pipeline.formats.avatar_folder.RIG_ORDER`.
 """
 
 from __future__ import annotations
@@ -24,12 +25,12 @@ from faceparts_pipeline.flame.model_file import load_flame_masks, load_flame_mod
 from faceparts_pipeline.flame.params import read_flame_params
 from faceparts_pipeline.flame.rig import flame_rig, model_for_binding
 from faceparts_pipeline.flame.teeth import NUM_TEETH_VERTICES, add_teeth
+from faceparts_pipeline.formats.avatar_folder import FLAME_PARAMS, LAM, OWN, PLAIN, POINT_CLOUD_FILE, RIG_ORDER, first_present
 from faceparts_pipeline.lam import find_lam, read_lam_folder
 from faceparts_pipeline.ply_io import read_binding_max
 from faceparts_pipeline.rig import Rig, rig_from_bytes, rig_to_bytes
 
 log = logging.getLogger(__name__)
-FLAME_PARAMS, POINT_CLOUD = "flame_param.npz", "point_cloud.ply"
 
 
 class RigDataset(BinaryFileDataset[Rig | None]):
@@ -66,19 +67,18 @@ class RigDataset(BinaryFileDataset[Rig | None]):
         return rig_to_bytes(data)
 
     def load(self) -> Rig | None:
-        if self._version is not None or self._fs.exists(get_filepath_str(self._filepath, self._protocol)):
+        if self._version is not None:
             return super().load()
         folder = self._filepath.parent
-        params_path = get_filepath_str(folder / FLAME_PARAMS, self._protocol)
-        if self._fs.exists(params_path):
-            return self._load_flame(params_path, folder)
-        if self._protocol == "file":
-            lam = read_lam_folder(Path(get_filepath_str(folder, "file")), self._lam_clip, self._lam_timesteps)
-            if lam is not None:
-                return lam[1]
-        ply = get_filepath_str(folder / POINT_CLOUD, self._protocol)
-        if self._fs.exists(ply) and read_binding_max(self._read(ply), ply) is None:
-            log.info("%s: plain 3DGS (no binding_0), so no rig", ply)
+        source = first_present(RIG_ORDER, self._present)
+        if source == OWN:
+            return super().load()
+        if source == FLAME_PARAMS:
+            return self._load_flame(get_filepath_str(folder / FLAME_PARAMS, self._protocol), folder)
+        if source == LAM:
+            return read_lam_folder(Path(get_filepath_str(folder, "file")), self._lam_clip, self._lam_timesteps)[1]
+        if source == PLAIN:
+            log.info("%s: plain 3DGS (no binding_0), so no rig", get_filepath_str(folder / POINT_CLOUD_FILE, self._protocol))
             return None
         raise AvatarInputError(
             get_filepath_str(self._filepath, self._protocol),
@@ -86,6 +86,18 @@ class RigDataset(BinaryFileDataset[Rig | None]):
             f"a rig: rig.npz, or GaussianAvatars' {FLAME_PARAMS} or a LAM avatar (skin.glb + offset.ply, zipped or not) "
             "beside it (plain 3DGS, without binding_0, needs none)",
         )
+
+    def _present(self, source: str) -> bool:
+        """Whether the folder holds ``source`` (an :mod:`~faceparts_pipeline.formats.avatar_folder` name)."""
+        folder = self._filepath.parent
+        if source == OWN:
+            return self._fs.exists(get_filepath_str(self._filepath, self._protocol))
+        if source == FLAME_PARAMS:
+            return self._fs.exists(get_filepath_str(folder / FLAME_PARAMS, self._protocol))
+        if source == LAM:
+            return self._protocol == "file" and find_lam(get_filepath_str(folder, "file")) is not None
+        ply = get_filepath_str(folder / POINT_CLOUD_FILE, self._protocol)
+        return self._fs.exists(ply) and read_binding_max(self._read(ply), ply) is None
 
     def _read(self, path: str) -> bytes:
         with self._fs.open(path, mode="rb") as handle:
@@ -104,7 +116,7 @@ class RigDataset(BinaryFileDataset[Rig | None]):
         params = read_flame_params(self._read(params_path), params_path, counts, model.num_shape)
         if params.offset_vertices == counts[1]:
             model = add_teeth(model)
-        ply = get_filepath_str(folder / POINT_CLOUD, self._protocol)
+        ply = get_filepath_str(folder / POINT_CLOUD_FILE, self._protocol)
         if self._fs.exists(ply):
             binding = read_binding_max(self._read(ply), ply)
             if binding is not None:
@@ -122,10 +134,9 @@ class RigDataset(BinaryFileDataset[Rig | None]):
         return rig
 
     def _exists(self) -> bool:
-        folder = self._filepath.parent
-        if super()._exists() or self._fs.exists(get_filepath_str(folder / FLAME_PARAMS, self._protocol)):
+        if super()._exists() or self._present(FLAME_PARAMS):
             return True
-        return self._version is None and self._protocol == "file" and find_lam(get_filepath_str(folder, "file")) is not None
+        return self._version is None and self._present(LAM)
 
     def _describe(self) -> dict[str, Any]:
         return {
