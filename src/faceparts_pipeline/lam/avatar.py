@@ -65,7 +65,13 @@ def _parse(source: str) -> LamAvatar:
     columns.update({c: world[:, i] for i, c in enumerate(gt.POSITION)})
     columns.update({c: gt.dc_from_rgb(rgb[:, i]) for i, c in enumerate(gt.F_DC)})
     gaussians = gt.make_table(columns, avatar_id=Path(source).stem, sh_degree=0, frame="global")
-    binding = bind_to_faces(mesh, world, skin_name)
+    binding = lam_binding(mesh, world, skin_name)
+    hidden = export_marks(mesh, skin_name).hidden
+    if hidden.size:  # Gaussians an edit removed: kept in the archive (counts must match) but not part of the avatar
+        keep = np.ones(len(gaussians), dtype=bool)
+        keep[hidden] = False
+        gaussians = gt.with_attrs(gaussians[keep].reset_index(drop=True), gaussians)
+        binding = binding[keep]
     return LamAvatar(files.source, files.sha256, mesh, gaussians, binding)
 
 
@@ -145,6 +151,72 @@ def bind_to_faces(mesh: HeadMesh, points: np.ndarray, source: str | None = None)
             source, "faces", f"expected every vertex on a triangle, found {lonely.size} on none (first {lonely[0]})"
         )
     return binding
+
+
+@dataclass(frozen=True)
+class ExportMarks:
+    """What the project's LAM writer records in ``skin.glb`` (mesh ``extras``) so that its archives read back exactly.
+
+    LAM draws Gaussian ``i`` on vertex ``i``; a Gaussian added by an edit gets its own vertex, placed on its
+    triangle but on no triangle of the index buffer, so its triangle is recorded here. Gaussians an edit
+    removed keep their vertex (the counts must match) with zero opacity, and are listed as hidden.
+    """
+
+    first_appended: int  # vertices from here on were added by the writer
+    faces: np.ndarray  # (V - first_appended,) the triangle each added vertex (and its Gaussian) is bound to
+    hidden: np.ndarray  # vertex indices whose Gaussian is not part of the avatar
+
+    def to_extras(self) -> dict:
+        return {
+            "version": 1,
+            "first_appended_vertex": int(self.first_appended),
+            "appended_vertex_faces": [int(f) for f in self.faces],
+            "hidden_vertices": [int(v) for v in self.hidden],
+        }
+
+
+EXPORT_EXTRAS = "faceparts_export"
+
+
+def export_marks(mesh: HeadMesh, source: str | None = None) -> ExportMarks:
+    """The writer's marks of a head mesh (none for LAM's own archives), validated against the mesh."""
+    count = mesh.num_vertices
+    raw = mesh.extras.get(EXPORT_EXTRAS)
+    if raw is None:
+        return ExportMarks(count, np.zeros(0, np.int64), np.zeros(0, np.int64))
+    field = f"extras.{EXPORT_EXTRAS}"
+    try:
+        first = int(raw["first_appended_vertex"])
+        # glTF writers (pygltflib among them) drop empty lists: absent means none
+        faces = np.asarray(raw.get("appended_vertex_faces", []), dtype=np.int64).reshape(-1)
+        hidden = np.asarray(raw.get("hidden_vertices", []), dtype=np.int64).reshape(-1)
+    except (AttributeError, KeyError, TypeError, ValueError) as exc:
+        raise AvatarInputError(
+            source, field, f"expected first_appended_vertex, appended_vertex_faces and hidden_vertices ({exc!r})"
+        ) from exc
+    if not 0 < first <= count or len(faces) != count - first:
+        raise AvatarInputError(
+            source, field, f"expected {count - first} appended vertex faces for vertices {first}..{count - 1}, found {len(faces)}"
+        )
+    if faces.size and (faces.min() < 0 or faces.max() >= len(mesh.faces)):
+        raise AvatarInputError(source, field, f"expected appended vertex faces in 0..{len(mesh.faces) - 1}")
+    if hidden.size and (hidden.min() < 0 or hidden.max() >= count):
+        raise AvatarInputError(source, field, f"expected hidden vertices in 0..{count - 1}")
+    if mesh.faces.size and mesh.faces.max() >= first:
+        raise AvatarInputError(source, field, f"expected triangles only on vertices 0..{first - 1}")
+    return ExportMarks(first, faces, np.unique(hidden))
+
+
+def lam_binding(mesh: HeadMesh, points: np.ndarray, source: str | None = None) -> np.ndarray:
+    """The triangle of every vertex's Gaussian: :func:`bind_to_faces` for the mesh's own, the writer's marks for added ones."""
+    marks = export_marks(mesh, source)
+    first = marks.first_appended
+    own = (
+        mesh
+        if first == mesh.num_vertices
+        else HeadMesh(mesh.positions[:first], mesh.faces, mesh.target_names, mesh.deltas[:, :first])
+    )
+    return np.concatenate([bind_to_faces(own, np.asarray(points)[:first], source), marks.faces])
 
 
 def lam_rig(mesh: HeadMesh, weights: np.ndarray, turn: bool = True) -> Rig:

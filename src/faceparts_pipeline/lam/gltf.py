@@ -8,7 +8,7 @@ accessors, which LAM uses for most morph targets: no ``bufferView``, only change
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pygltflib
@@ -30,6 +30,7 @@ class HeadMesh:
     faces: np.ndarray  # (F, 3) int64
     target_names: list[str]  # (M,)
     deltas: np.ndarray  # (M, V, 3) float32 position offsets of each morph target
+    extras: dict = field(default_factory=dict)  # the head mesh's glTF ``extras`` (``targetNames``, the exporter's own)
 
     @property
     def num_vertices(self) -> int:
@@ -212,4 +213,6 @@ def read_head_mesh(data: bytes, source: str) -> HeadMesh:
         if not np.allclose(matrix, np.eye(4)):
             positions = positions @ matrix[:3, :3].T + matrix[:3, 3]
             deltas = deltas @ matrix[:3, :3].T
-    return HeadMesh(positions.astype(np.float32), faces, names, deltas.astype(np.float32))
+    extras = gltf.meshes[mesh_index].extras
+    extras = dict(extras) if isinstance(extras, dict) else {}
+    return HeadMesh(positions.astype(np.float32), faces, names, deltas.astype(np.float32), extras)
