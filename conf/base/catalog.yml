@@ -21,6 +21,10 @@ _root: ${runtime_params:data_root,${globals:data_root}}
   lam_clip: ${globals:lam.clip,null}
   lam_timesteps: ${globals:lam.timesteps,20}
 
+"{avatar}.lam_source":  # the LAM archive the avatar was read from (None for other avatars): edits go back into it
+  type: faceparts_pipeline.datasets.LamSourceDataset
+  filepath: ${_root}/01_raw/avatars/{avatar}
+
 "{avatar}.ground_truth":
   type: pandas.ParquetDataset
   filepath: ${_root}/01_raw/avatars/{avatar}/ground_truth.parquet
@@ -140,6 +144,12 @@ _root: ${runtime_params:data_root,${globals:data_root}}
   path: ${_root}/07_model_output/swaps
   dataset: faceparts_pipeline.datasets.AvatarPLYDataset
   filename_suffix: /global.ply
+
+"{avatar}.swap_lam_archives":  # edited LAM avatars as LAM archives (only where the target is one): LAM's renderer animates them
+  type: partitions.PartitionedDataset
+  path: ${_root}/07_model_output/swaps
+  dataset: faceparts_pipeline.datasets.LamArchiveDataset
+  filename_suffix: /lam.zip
 
 "{avatar}.swap_changes":
   type: partitions.PartitionedDataset

@@ -233,3 +233,71 @@ def view(host: str, port: int, avatar: str | None, env: str | None) -> None:
         pass
     finally:
         server.stop()
+
+
+def _transfer_target(avatar: str) -> str | None:
+    """The target of an edited avatar ``swap_<source>__<segments>__<target>`` (the swap pipeline's names), else None."""
+    parts = avatar.removeprefix("swap_").split("__") if avatar.startswith("swap_") else []
+    return parts[-1] if len(parts) == 3 else None
+
+
+@cli.command()
+@click.argument("avatar")
+@click.option(
+    "--out",
+    "out",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="The LAM archive to write (a .zip: LAM's renderer needs the name).",
+)
+@click.option(
+    "--lam",
+    "lam",
+    default=None,
+    type=click.Path(exists=True),
+    help="The LAM archive (.zip or folder) whose topology AVATAR is on. Default: AVATAR's own, or a transfer's target's.",
+)
+@click.option("--name", default=None, help="The avatar's folder inside the zip. Default: the --out file's name.")
+@env_option
+def export(avatar: str, out: str, lam: str | None, name: str | None, env: str | None) -> None:
+    """Write AVATAR (an id under `avatars`, or swap_<transfer>) as a LAM archive that LAM's web renderer animates."""
+    from faceparts_pipeline.atomic import atomic_write_bytes  # noqa: PLC0415
+    from faceparts_pipeline.errors import AvatarInputError  # noqa: PLC0415
+    from faceparts_pipeline.lam.archive import lam_archive_bytes  # noqa: PLC0415
+    from faceparts_pipeline.lam.export import write_lam  # noqa: PLC0415
+
+    target = Path(out)
+    if target.suffix.lower() != ".zip":
+        raise click.BadParameter(f"expected a .zip path (LAM's renderer reads <name>.zip), found {out!r}", param_hint="--out")
+    if target.exists() and target.is_dir():
+        raise click.BadParameter(f"{out} is a folder: expected the path of the .zip to write", param_hint="--out")
+    project_path = find_kedro_project(Path.cwd())
+    if project_path is None:
+        raise click.UsageError(f"no Kedro project here ({Path.cwd()}): run `{PROG} export` inside the project folder")
+    bootstrap_project(project_path)
+    with KedroSession.create(project_path=project_path, env=env) as session:
+        catalog = session.load_context().catalog
+        try:
+            table, rig = catalog.load(f"{avatar}.point_cloud"), catalog.load(f"{avatar}.rig")
+            if lam is not None:
+                source = {"source": lam, "data": lam_archive_bytes(lam)}
+            else:
+                owner = _transfer_target(avatar) or avatar
+                source = catalog.load(f"{owner}.lam_source")
+                if source is None:
+                    raise click.UsageError(
+                        f"{avatar}: no LAM archive found for {owner} (data/01_raw/avatars/{owner}/*.zip); "
+                        "pass --lam <the LAM archive it is on>"
+                    )
+            if rig is None:
+                raise AvatarInputError(
+                    avatar, "rig", "expected a rigged avatar (a LAM head or an edit of one), found a plain 3DGS one"
+                )
+            data = write_lam(table, rig, source["data"], source["source"], name=name or target.stem)
+        except AvatarInputError as exc:
+            raise click.ClickException(str(exc)) from exc
+    try:
+        atomic_write_bytes(target, data)
+    except OSError as exc:
+        raise click.ClickException(f"cannot write {out}: {exc.strerror or exc}") from exc
+    click.echo(f"{out}: {avatar} as a LAM archive ({len(data) / 1e6:.1f} MB) on {Path(source['source']).name}'s topology")

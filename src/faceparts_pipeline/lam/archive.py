@@ -8,6 +8,7 @@ Mac carry ``__MACOSX/``, ``.DS_Store`` and ``._*`` entries, which are ignored.
 from __future__ import annotations
 
 import hashlib
+import io
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
@@ -130,3 +131,17 @@ def find_lam(folder: str | Path) -> Path | None:
             str(folder), None, f"expected one LAM archive, found {len(archives)}: {[p.name for p in archives]}"
         )
     return archives[0] if archives else None
+
+
+def lam_archive_bytes(source: str | Path) -> bytes:
+    """A LAM avatar as ``.zip`` bytes: the archive itself, or an unpacked folder zipped in memory (under its name)."""
+    path = Path(source)
+    if path.is_file():
+        return path.read_bytes()
+    _locate(member_names(path), str(path))
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name in member_names(path):
+            if not is_cruft(name):
+                archive.writestr(f"{path.name}/{name}", (path / name).read_bytes())
+    return buffer.getvalue()

@@ -20,6 +20,7 @@ from PIL import Image as PILImage
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.lam.export import write_lam
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
 from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
@@ -146,12 +147,14 @@ def transfer_onto(
     point_cloud: pd.DataFrame,
     rig: Rig | None,
     regions: pd.DataFrame,
+    lam_source: dict[str, Any] | None,
     *parts: dict[str, Any],
     avatar: str,
     sources: list[str],
-) -> tuple[dict, dict, dict, dict, dict, dict, dict]:
+) -> tuple[dict, dict, dict, dict, dict, dict, dict, dict]:
     """Every planned transfer onto ``avatar``: merged avatar (+ rig), a global PLY, per-triangle changes,
-    a check, a before/after sheet and an animation.
+    a check, a before/after sheet, an animation and, where ``avatar`` came from a LAM archive
+    (``lam_source``), the edited avatar as a LAM archive.
 
     ``parts`` are :func:`prepare_source`'s, one per avatar of ``sources``. Model outputs are keyed
     ``<transfer>/<file>/<version>``, Kedro's own versioned layout, the check and pictures
@@ -159,8 +162,8 @@ def transfer_onto(
     """
     version = generate_timestamp()
     by_source = dict(zip(sources, parts, strict=True))
-    outputs: tuple[dict, ...] = tuple({} for _ in range(7))
-    merged_plys, merged_rigs, global_plys, changes, checks, sheets, animations = outputs
+    outputs: tuple[dict, ...] = tuple({} for _ in range(8))
+    merged_plys, merged_rigs, global_plys, changes, checks, sheets, animations, lam_archives = outputs
     mine = [t for t in plan if t["target"] == avatar]
     if not mine:
         return outputs
@@ -211,6 +214,10 @@ def transfer_onto(
         global_plys[f"{name}/global.ply/{version}"] = world
         changes[f"{name}/changes.parquet/{version}"] = result.changes
         checks[f"{name}/{version}"] = check
+        if lam_source is not None:
+            lam_archives[f"{name}/lam.zip/{version}"] = write_lam(
+                result.merged, edited_rig, lam_source["data"], lam_source["source"], name=name
+            )
         sheet, animation = draw_transfer(transfer, result.merged, edited_rig, point_cloud, rig, src["source_row"], render_params)
         sheets[f"{name}/{version}"], animations[f"{name}/{version}"] = sheet, animation
     return outputs

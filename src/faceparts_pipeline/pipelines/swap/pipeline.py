@@ -9,7 +9,16 @@ from kedro.pipeline import Pipeline, node
 from faceparts_pipeline.pipelines.swap import nodes
 
 SOURCE_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
-OUTPUTS = ("swap_point_clouds", "swap_rigs", "swap_global_plys", "swap_changes", "swap_checks", "swap_sheets", "swap_animations")
+OUTPUTS = (
+    "swap_point_clouds",
+    "swap_rigs",
+    "swap_global_plys",
+    "swap_changes",
+    "swap_checks",
+    "swap_sheets",
+    "swap_animations",
+    "swap_lam_archives",
+)
 
 
 def _bind(func, **kwargs):
@@ -42,7 +51,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                     "swap_plan",
                     "params:segment.semantic",
                     "params:render",
-                    *[f"{avatar}.{d}" for d in ("point_cloud", "rig", "regions")],
+                    *[f"{avatar}.{d}" for d in ("point_cloud", "rig", "regions", "lam_source")],
                     *[f"{a}.swap_part" for a in sources],
                 ],
                 [f"{avatar}.{o}" for o in OUTPUTS],
