@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export KEDRO_DISABLE_TELEMETRY := true
 export DO_NOT_TRACK := 1
 
-.PHONY: demo test lint benchmark viz mlflow view clean-data realdata realheads chromium
+.PHONY: demo test lint benchmark viz mlflow view clean-data realdata realheads chromium js
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -25,8 +25,18 @@ demo: $(STAMP)
 	@echo "Evaluation report (quick profile): data/08_reporting/evaluation/table1.md"
 	@cat data/08_reporting/evaluation/table1.md
 
-test: $(STAMP) chromium
+test: $(STAMP) chromium js
 	$(PY) -m pytest -q
+
+# The JavaScript tools some tests drive, pinned in js/package-lock.json: LAM's web renderer (the LAM export's
+# browser test, on the Chromium below) and PlayCanvas's splat-transform (segments for SuperSplat). Without
+# Node.js those tests skip and say why.
+JS_STAMP := js/node_modules/.installed
+js: $(JS_STAMP)
+$(JS_STAMP): js/package.json js/package-lock.json
+	@if command -v npm >/dev/null 2>&1; then \
+		npm ci --prefix js --no-audit --no-fund --ignore-scripts --loglevel=error && touch $(JS_STAMP); \
+	else echo "npm is missing: install Node.js (20 or newer) for the LAM renderer and splat-transform tests"; fi
 
 # The viewer's browser test drives Debian's Chromium (never a downloaded one): install it where missing and
 # allowed (root, apt-get); otherwise say so, and the browser test fails naming what to install.

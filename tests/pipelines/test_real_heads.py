@@ -14,7 +14,12 @@ import pandas as pd
 import pytest
 import yaml
 from PIL import Image
+from scipy.spatial import cKDTree
 
+from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.lam import read_lam
+from faceparts_pipeline.ply_io import read_gaussian_ply
+from faceparts_pipeline.rig import rig_from_bytes
 from tests.pipelines.conftest import PROJECT_ROOT
 
 REALDATA = PROJECT_ROOT.parent / "shared" / "realdata"
@@ -71,6 +76,17 @@ def test_real_heads_are_segmented_named_transplanted_and_evaluated(real_heads, r
     check = json.loads((run / "ground_truth_check.json").read_text())
     assert check["transferred"] > 500 and check["expected_regions"] == ["scalp"]
     assert check["landing_fraction"] > 0.3  # LAM hangs much of the hair off faces round the scalp (measured 0.43)
+    # nyx came from a LAM archive: the edited head is written back as one, and reads back (at the neutral
+    # timestep: a hair transplant reshapes the rest mesh, which LAM's morph targets then move on their own)
+    models = project / "data" / "07_model_output" / "swaps" / transfer.name
+    (archive,) = (models / "lam.zip").glob("*/lam.zip")
+    (merged_ply,) = (models / "point_cloud.ply").glob("*/point_cloud.ply")
+    (rig_file,) = (models / "rig.npz").glob("*/rig.npz")
+    back, back_rig = read_lam(archive, timesteps=2)
+    merged, rig = read_gaussian_ply(merged_ply.read_bytes(), merged_ply), rig_from_bytes(rig_file.read_bytes(), rig_file)
+    assert len(back) == len(merged)
+    ours, theirs = (globalize(t, r, 0)[["x", "y", "z"]].to_numpy() for t, r in ((merged, rig), (back, back_rig)))
+    assert cKDTree(theirs).query(ours)[0].max() < 1e-5
     run_pipeline("evaluate", evaluate={"image_size": 224, "timesteps": 2, "views": {"front": [0.0, 0.0], "left": [30.0, 0.0]}})
     frames = pd.read_parquet(next((project / "data" / "07_model_output" / "evaluation" / "frame_scores.parquet").iterdir()))
     assert len(frames) and {"eyes"} <= set(frames["class"])
