@@ -102,3 +102,15 @@ def localize(table: pd.DataFrame, rig: Rig, timestep: int) -> pd.DataFrame:
     log_scale = table[gt.SCALE].to_numpy(dtype=np.float64) - np.log(frames.scales)[:, None]
     quat = Rotation.from_matrix(frames.rotations).inv() * _quats(table)
     return _replace(table, mu, log_scale, quat, "local", None)
+
+
+def standard_3dgs(table: pd.DataFrame, rig: Rig | None, timestep: int, rows: np.ndarray | None = None) -> pd.DataFrame:
+    """``rows`` of an avatar (all by default) as a standard 3DGS table at ``timestep``: global, no binding.
+
+    What the segment pipeline writes per segment and the swap pipeline as ``global.ply``: any splat tool
+    (SuperSplat, PlayCanvas's splat-transform) reads it once written with :func:`~faceparts_pipeline.ply_io.write_gaussian_ply`.
+    """
+    part = table if rows is None else gt.with_attrs(table.iloc[np.asarray(rows)].reset_index(drop=True), table)
+    world = globalize(part, rig, timestep).drop(columns=[gt.BINDING], errors="ignore")
+    world.attrs = {**part.attrs, gt.ATTR_FRAME: "global", "timestep": timestep}
+    return world

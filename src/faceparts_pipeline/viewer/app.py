@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 import viser
 
+from faceparts_pipeline.globalize import standard_3dgs
+from faceparts_pipeline.ply_io import write_gaussian_ply
 from faceparts_pipeline.regions.find import REGIONS
 from faceparts_pipeline.viewer.catalog import FIRST_RUN, AvatarData, ProjectCatalog, ViewerError
 from faceparts_pipeline.viewer.scene import DISPLAY_SIZE, Group, display_frame, region_colours, segment_groups, whole_group
@@ -25,6 +27,7 @@ from faceparts_pipeline.viewer.transfer import Preview, TransferChoice, preview,
 log = logging.getLogger(__name__)
 PREVIEW = "preview:"
 PLAY_FPS = 8.0
+WHOLE_AVATAR = "(whole avatar)"  # the Download choice that is not one segment
 CAMERA_DISTANCE = 3.0  # head heights from the head's centre
 CAMERA_FOV_DEG = 35.0
 
@@ -221,12 +224,37 @@ class ViewerApp:
             isolate = gui.add_dropdown("Isolate", [NO_ISOLATE, *(g.key for g in shown.groups)], hint="show only this one")
             isolate.on_update(lambda _: self._guarded(lambda: self._set_isolated(isolate.value)))
             self._segment_controls.append(isolate)
+            part = gui.add_dropdown("Download", [WHOLE_AVATAR, *(g.key for g in shown.groups)], hint="a part for splat tools")
+            button = gui.add_button(
+                "Download .ply", icon=viser.Icon.DOWNLOAD, hint="standard 3DGS PLY at this timestep (SuperSplat, splat-transform)"
+            )
+            button.on_click(lambda event: self._guarded(lambda: self.download(event.client, part.value)))
+            self._segment_controls += [part, button]
             for group in shown.groups:
                 control = gui.add_dropdown(
                     f"{group.name} {group.key}", MODES, hint=f"{group.count:,} Gaussians: shown, hidden or tinted"
                 )
                 control.on_update(lambda event, key=group.key: self._guarded(lambda: self._set_mode(key, event.target.value)))
                 self._segment_controls.append(control)
+
+    def download(self, client: viser.ClientHandle, key: str) -> str:
+        """Send the shown avatar, or one of its segments, to ``client`` as a standard 3DGS PLY; its file name."""
+        shown = self.view.shown
+        if shown is None:
+            raise ViewerError("no avatar shown: pick one first")
+        group = next((g for g in shown.groups if g.key == key), None)
+        if group is None and key != WHOLE_AVATAR:
+            raise ViewerError(f"no segment {key!r} in {shown.key}: pick one of {[g.key for g in shown.groups]}")
+        timestep = min(int(self.timestep.value), shown.num_timesteps - 1)
+        rows = None if group is None else group.index
+        data = write_gaussian_ply(standard_3dgs(shown.table, shown.rig, timestep, rows))
+        name = f"{shown.key}.ply" if group is None else f"{shown.key}_{group.name}_{group.key}.ply"
+        client.send_file_download(name, data)
+        self.status(
+            f"Sent `{name}` ({len(data) / 1e6:.1f} MB, timestep {timestep}). For SuperSplat: "
+            f"`js/node_modules/.bin/splat-transform -g cpu {name} {name[:-4]}.sog` (docs/export.md)."
+        )
+        return name
 
     def _set_mode(self, key: str, mode: str) -> None:
         shown = self.view.shown
