@@ -118,9 +118,6 @@ def _keep(pictures: dict[str, dict[str, np.ndarray]], box: tuple[slice, slice]) 
     strip = np.concatenate([np.pad(p, ((0, 0), (0, 6), (0, 0)), constant_values=255) for p in panels], axis=1)[:, :-6]
     image = Image.fromarray(strip.astype(np.uint8))
     image.resize((image.width * 2, image.height * 2), Image.LANCZOS).save(folder / "lam_renderer_nyx_goatee.png")
-    for who in ("target", "edited"):
-        for pose in ("rest", "jaw"):
-            Image.fromarray(pictures[who][pose]).save(folder / f"lam_renderer_{who}_{pose}.png")
 
 
 def test_lam_renderer_draws_the_goatee_on_nyx_and_moves_it_with_the_jaw(site):
@@ -145,5 +142,5 @@ def test_lam_renderer_draws_the_goatee_on_nyx_and_moves_it_with_the_jaw(site):
     assert drop > 3, f"the goatee moved {drop:.1f} px down with jawOpen = 1"
     centre = ((low + high) // 2).clip(0, SIZE)
     half = 90
-    box = (slice(max(centre[1] - 3 * half // 2, 0), centre[1] + half), slice(max(centre[0] - half, 0), centre[0] + half))
+    box = (slice(max(centre[1] - 2 * half, 0), centre[1] + half), slice(max(centre[0] - half, 0), centre[0] + half))
     _keep(pictures, box)
