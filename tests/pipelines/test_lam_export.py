@@ -33,7 +33,7 @@ def test_export_writes_a_catalog_avatar_as_a_lam_archive(project):
         assert np.abs(a[gt.POSITION].to_numpy() - b[gt.POSITION].to_numpy()).max() < 1e-5
 
 
-def test_export_refuses_bad_requests_and_leaves_no_archive(project):
+def test_export_refuses_bad_requests_and_leaves_no_archive(project, monkeypatch):
     source = _tiny_avatar(project)
     runner = CliRunner()
     # an avatar with no LAM archive of its own (a GaussianAvatars copy of the tiny head)
@@ -60,4 +60,8 @@ def test_export_refuses_bad_requests_and_leaves_no_archive(project):
     assert result.exit_code != 0 and "cannot write" in result.output
     result = runner.invoke(cli, ["export", "tiny", "--out", str(project / "tiny.glb")])
     assert result.exit_code != 0 and "expected a .zip path" in result.output
+    # a mesh past what LAM's renderer holds (its texture made one texel too small for the tiny head's 16 x 4)
+    monkeypatch.setattr("faceparts_pipeline.lam.export.MORPH_TEXELS", 16 * 4 - 1)
+    result = runner.invoke(cli, ["export", "tiny", "--out", str(out)])
+    assert result.exit_code != 0 and "expected at most 15 vertices for LAM's renderer" in result.output
     assert not out.exists() and not list(project.glob("*.zip.*")) and not list(project.glob(".tmp-*"))

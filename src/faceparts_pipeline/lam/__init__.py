@@ -3,6 +3,7 @@
 from faceparts_pipeline.lam.archive import find_lam, is_lam, read_lam_files
 from faceparts_pipeline.lam.avatar import read_lam, read_lam_folder
 from faceparts_pipeline.lam.clip import ArkitClip, parse_clip, read_clip
+from faceparts_pipeline.lam.export import write_lam
 from faceparts_pipeline.lam.gltf import HeadMesh, read_head_mesh
 
 __all__ = [
@@ -16,4 +17,5 @@ __all__ = [
     "read_lam",
     "read_lam_files",
     "read_lam_folder",
+    "write_lam",
 ]
