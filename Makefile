@@ -29,8 +29,8 @@ test: $(STAMP) chromium js
 	$(PY) -m pytest -q
 
 # The JavaScript tools some tests drive, pinned in js/package-lock.json: LAM's web renderer (the LAM export's
-# browser test, on the Chromium below) and PlayCanvas's splat-transform (segments for SuperSplat). Without
-# Node.js those tests skip and say why.
+# browser test, on the `chromium` target's Chromium), PlayCanvas's splat-transform (segments for SuperSplat) and the Khronos
+# glTF validator (the exported skin.glb). Without Node.js those tests skip and say why.
 JS_STAMP := js/node_modules/.installed
 js: $(JS_STAMP)
 $(JS_STAMP): js/package.json js/package-lock.json

@@ -314,7 +314,7 @@ def _write_skin(skin: bytes, source: str, plan: _Plan, positions: np.ndarray, ma
             data = _encode(values, accessor)
             accessor.bufferView = blob.add(data, target=like.target if like is not None else pygltflib.ARRAY_BUFFER)
             accessor.sparse = None
-        accessor.byteOffset = 0
+        accessor.byteOffset = None if accessor.bufferView is None else 0  # glTF: no byteOffset without a bufferView
         accessor.count = total
         if accessor.min or accessor.max or index == attributes.get("POSITION") or index in targets:
             accessor.min = values.min(axis=0).astype(np.float32).tolist()
