@@ -389,6 +389,9 @@ def write_lam(table: pd.DataFrame, rig: Rig, archive: bytes, source: str = "<sou
     offsets = read_ply(lam.members[OFFSET], offset_name)["vertex"].data
     if len(offsets) != mesh.num_vertices:
         raise AvatarInputError(source, OFFSET, f"expected {mesh.num_vertices} rows (one per {SKIN} vertex), found {len(offsets)}")
+    if ANIMATION not in lam.members:
+        raise AvatarInputError(source, ANIMATION, f"expected {ANIMATION} in the source archive: LAM's renderer needs it")
+    order = _vertex_order(lam.members.get(VERTEX_ORDER), source, mesh.num_vertices)
     source_world = mesh.positions.astype(np.float64) + np.stack([offsets[c] for c in gt.POSITION], axis=1).astype(np.float64)
     source_binding = lam_binding(mesh, source_world, skin_name)
     marks = export_marks(mesh, skin_name)
@@ -422,9 +425,7 @@ def write_lam(table: pd.DataFrame, rig: Rig, archive: bytes, source: str = "<sou
     rows.update({c: world[c].to_numpy(np.float32) for c in [gt.OPACITY, *gt.SCALE, *gt.ROTATION]})
     offset_ply = _write_offsets(lam.members[OFFSET], offset_name, rows, total, plan.hidden)
     skin = _write_skin(lam.members[SKIN], skin_name, plan, all_positions, out_marks)
-    if ANIMATION not in lam.members:
-        raise AvatarInputError(source, ANIMATION, f"expected {ANIMATION} in the source archive: LAM's renderer needs it")
-    order = _vertex_order(lam.members.get(VERTEX_ORDER), source, mesh.num_vertices, total)
+    order = json.dumps([*order, *range(mesh.num_vertices, total)]).encode()  # the new vertices after the source's
     members = {**lam.members, SKIN: skin, OFFSET: offset_ply, VERTEX_ORDER: order}
     return _zip(name, members)
 
@@ -454,8 +455,8 @@ def _rebound_rows(mesh: HeadMesh, positions: np.ndarray, offsets: np.ndarray, pl
     return rows[chosen[plan.vertex_of_row[rows]] != binding[rows]]
 
 
-def _vertex_order(data: bytes | None, source: str, count: int, total: int) -> bytes:
-    """``vertex_order.json`` for ``total`` vertices: the source's order, then the new vertices (identity without one)."""
+def _vertex_order(data: bytes | None, source: str, count: int) -> list:
+    """The source's ``vertex_order.json`` (identity where it has none), checked: one entry per vertex."""
     order = list(range(count))
     if data is not None:
         try:
@@ -464,7 +465,7 @@ def _vertex_order(data: bytes | None, source: str, count: int, total: int) -> by
             raise AvatarInputError(source, VERTEX_ORDER, f"expected a JSON list of vertex indices ({exc})") from exc
         if not isinstance(order, list) or len(order) != count:
             raise AvatarInputError(source, VERTEX_ORDER, f"expected a list of {count} vertex indices")
-    return json.dumps([*order, *range(count, total)]).encode()
+    return order
 
 
 def _zip(name: str, members: dict[str, bytes]) -> bytes:
