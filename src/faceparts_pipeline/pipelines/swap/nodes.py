@@ -19,6 +19,7 @@ from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.lam.export import write_lam
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
 from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
@@ -62,18 +63,21 @@ def transfer_onto(
     point_cloud: pd.DataFrame,
     rig: Rig | None,
     regions: pd.DataFrame,
+    lam_source: dict[str, Any] | None,
     *parts: dict[str, Any],
     avatar: str,
     sources: list[str],
-) -> tuple[dict, dict, dict, dict, dict, dict, dict]:
+) -> tuple[dict, dict, dict, dict, dict, dict, dict, dict]:
     """Every planned transfer onto ``avatar`` (``parts``: :func:`prepare_source`'s, one per avatar of ``sources``).
 
     Outputs: merged avatar, rig, global PLY, per-triangle changes keyed ``<transfer>/<file>/<version>`` (Kedro's
-    versioned layout), then check, before/after sheet, animation keyed ``<transfer>/<version>``: reruns keep both.
+    versioned layout), then check, before/after sheet, animation keyed ``<transfer>/<version>``: reruns keep both;
+    last, where ``avatar`` came from a LAM archive (``lam_source``), the edited avatar as a LAM archive
+    (``<transfer>/lam.zip/<version>``).
     """
     version = generate_timestamp()
     by_source = dict(zip(sources, parts, strict=True))
-    outputs: tuple[dict, ...] = tuple({} for _ in range(7))
+    outputs: tuple[dict, ...] = tuple({} for _ in range(8))
     mine = [t for t in plan if t["target"] == avatar]
     if not mine:
         return outputs
@@ -90,8 +94,12 @@ def transfer_onto(
         models = (result.merged, edited_rig, _global_table(result.merged, edited_rig, timestep), result.changes)
         for out, file, value in zip(outputs, MODEL_FILES, models, strict=False):  # the first four outputs
             out[f"{name}/{file}/{version}"] = value
-        for out, value in zip(outputs[len(MODEL_FILES) :], (check, sheet, animation), strict=True):
+        for out, value in zip(outputs[len(MODEL_FILES) : -1], (check, sheet, animation), strict=True):
             out[f"{name}/{version}"] = value
+        if lam_source is not None:
+            outputs[-1][f"{name}/lam.zip/{version}"] = write_lam(
+                result.merged, edited_rig, lam_source["data"], lam_source["source"], name=name
+            )
     return outputs
 
 

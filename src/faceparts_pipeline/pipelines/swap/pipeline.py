@@ -9,7 +9,16 @@ from faceparts_pipeline.pipelines.swap import nodes
 from faceparts_pipeline.swap.plan import plan_transfers
 
 SOURCE_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
-OUTPUTS = ("swap_point_clouds", "swap_rigs", "swap_global_plys", "swap_changes", "swap_checks", "swap_sheets", "swap_animations")
+OUTPUTS = (
+    "swap_point_clouds",
+    "swap_rigs",
+    "swap_global_plys",
+    "swap_changes",
+    "swap_checks",
+    "swap_sheets",
+    "swap_animations",
+    "swap_lam_archives",
+)
 
 
 def create_pipeline(avatar_ids: list[str]) -> Pipeline:
@@ -38,7 +47,7 @@ def create_pipeline(avatar_ids: list[str]) -> Pipeline:
                     "swap_plan",
                     "params:segment.semantic",
                     "params:render",
-                    *[f"{avatar}.{d}" for d in ("point_cloud", "rig", "regions")],
+                    *[f"{avatar}.{d}" for d in ("point_cloud", "rig", "regions", "lam_source")],
                     *[f"{a}.swap_part" for a in sources],
                 ],
                 [f"{avatar}.{o}" for o in OUTPUTS],
