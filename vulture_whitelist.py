@@ -37,6 +37,7 @@ _.fov
 _.icon
 
 # used by tests/ and benchmarks/ only
+_.variant_ids  # pipelines/testbed/pipeline.py: tests/testbed/test_catalogue.py checks conf/testbed's avatar list with it
 _.chromium_page  # viewer/browser.py: the browser test and benchmarks/viewer.py drive the viewer with it
 _.open_viewer  # the same
 _.select_option  # the same
@@ -50,3 +51,7 @@ _.faces_of  # regions/find.py, RegionResult.faces_of
 _.outline_of  # regions/grow.py
 _.inside_outline  # regions/grow.py
 _._interp_line  # regions/grow.py
+
+# used by a framework, not by a call vulture can see
+_.export  # cli.py: the `faceparts-pipeline export` click command, registered by its decorator
+_.compress_type  # lam/export.py: zipfile reads the ZipInfo's compression from it

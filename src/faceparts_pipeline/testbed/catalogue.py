@@ -9,7 +9,7 @@ in metres and on a demo head in its own units.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 HEAD_SIZE_MM = 230.0  # crown-to-chin height of a typical adult head: what a style's millimetres are measured against
 
@@ -339,17 +339,6 @@ STYLES: dict[str, Style] = {
         Style("clean_shaven", "clean_shaven", ("skin",), clears=("beard", "mustache")),
     )
 }
-
-
-@dataclass(frozen=True)
-class Variant:
-    """One catalogue entry on one head: ``<head>__<style>`` (``_<colour>`` when not the style's own colour)."""
-
-    head: str
-    style: Style
-    colour: str
-    seed: int
-    name: str = field(default="")
 
 
 def variant_name(head: str, style: str, colour: str | None) -> str:
