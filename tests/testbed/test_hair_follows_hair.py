@@ -20,6 +20,9 @@ def _parquet(folder):
 def test_a_drooping_mustache_is_one_named_segment_and_a_shaved_chin_names_no_facial_hair(project, run_pipeline):
     local = project / "conf" / "local"
     (local / "parameters_synthesize.yml").write_text(yaml.safe_dump({"synthesize": SMALL}))
+    segment = yaml.safe_load((local / "parameters_segment.yml").read_text())
+    segment["segment"]["training"]["epochs"] = 20  # the tiny suite's 4 epochs leave a dark mustache in the skin's channel
+    (local / "parameters_segment.yml").write_text(yaml.safe_dump(segment))
     bed = {"heads": None, "seed": 5, "variants": ["horseshoe_mustache", "clean_shaven"], "sheet": {"image_size": 48}}
     (local / "parameters_testbed.yml").write_text(yaml.safe_dump({"testbed": bed}))
     run_pipeline("synthesize")

@@ -179,6 +179,7 @@ def group_segments(
         if seen and opacity is not None and shown is not None:
             opacity = seen_opacity(opacity, shown, elongation, float(semantic.get("min_elongation", 2.0)))
         grow = grow_settings(dict(split.get("grow") or {}))
+        growing = grow is not None and colours is not None and opacity is not None
         channel, cluster, named = split_parts(
             channel,
             cluster,
@@ -191,7 +192,7 @@ def group_segments(
         if settings.hair and (np.asarray(regions).astype(str) == "scalp").any():
             named["hair"] = hair_segment_of(channel, cluster, regions)
             channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours, hair_segment=named["hair"])
-        if grow is not None and colours is not None and opacity is not None:
+        if growing:
             channel, cluster, unlike = extend_parts(channel, cluster, named, world, colours, opacity, shown, regions, grow)
             named = {p: key for p, key in named.items() if p not in unlike}
         if settings.fill_parts and coverage_votes is not None:

@@ -83,6 +83,20 @@ def reference_looks(shows: np.ndarray, regions: np.ndarray) -> dict[str, np.ndar
     }
 
 
+def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Median of ``values`` (n or n x d, per column) with each row counted by its weight (numpy has no weighted
+    median; ``np.percentile(..., weights=)`` needs the inverted-CDF method, which this is)."""
+    values = np.asarray(values, dtype=np.float64)
+    return np.percentile(values, 50, axis=0, weights=np.asarray(weights, dtype=np.float64), method="inverted_cdf")
+
+
+def skin_look(colours: np.ndarray, regions: np.ndarray) -> np.ndarray | None:
+    """The skin's CIELAB colour: the median of the nose and forehead (of all skin where those are missing)."""
+    regions = np.asarray(regions).astype(str)
+    zone = np.isin(regions, SKIN_REFERENCE) if np.isin(regions, SKIN_REFERENCE).any() else regions == "skin"
+    return np.median(lab(np.asarray(colours)[zone]), axis=0) if zone.any() else None
+
+
 def extend_parts(
     channels: np.ndarray,
     clusters: np.ndarray,
@@ -97,12 +111,14 @@ def extend_parts(
     """New ``(channel, cluster)``: each facial-hair part that its zone cut out grows on along the surface through the
     Gaussians that look like it, wherever they lie; and the parts that do not differ in look from the skin.
 
-    A part's look is the median colour its Gaussians show over the skin (``seen`` opacity); a Gaussian looks like it
-    when it is nearer to that than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
+    A part's look is the median colour its Gaussians show over the skin (``seen`` opacity), each counted by how much it
+    is seen; a Gaussian looks like it when it lies at least ``settings.contrast`` from the skin's look and nearer to
+    the part's than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
     they reach by nearest part along the reach graph (so a drooping mustache meeting a goatee splits where they meet);
     they take from the lips and from the hair off the scalp (a mustache over the lip, a thick brow clustered into the
-    hairline), never from the eyes or another facial-hair part. A hair part (the hair too) whose look lies nearer than
-    ``settings.contrast`` (CIELAB) to the skin's is returned among the unlike ones: shading or a bald scalp, not hair.
+    hairline), never from the eyes or another facial-hair part. A hair part (the hair too) whose Gaussians lie, by
+    their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the skin's look is returned among the
+    unlike ones: shading or a bald scalp, not hair.
     """
     channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
     positions = np.asarray(positions, dtype=np.float64)
@@ -110,14 +126,12 @@ def extend_parts(
     grown = [p for p in settings.parts if p in named]
     if not [p for p in named if p in HAIR_PARTS]:
         return channels, clusters, set()
-    skin_zone = np.isin(regions, SKIN_REFERENCE) if np.isin(regions, SKIN_REFERENCE).any() else regions == "skin"
-    if not skin_zone.any():
+    skin = skin_look(colours, regions)
+    if skin is None:
         return channels, clusters, set()
-    skin = np.median(lab(colours)[skin_zone], axis=0)
     shows = seen_colour(colours, seen, skin)
     references = reference_looks(shows, regions)
     to_reference = np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0)
-    unlike_skin = np.linalg.norm(shows - skin, axis=1) >= settings.contrast  # a Gaussian differs from the skin as a part must
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
     facial = np.any([member_of[p] for p in grown], axis=0) if grown else np.zeros(len(regions), dtype=bool)
     open_to = (clusters != NOISE) & ~np.isin(regions, NEVER_HAIR) & ~facial
@@ -133,17 +147,16 @@ def extend_parts(
         open_to &= np.asarray(shown) >= settings.min_seen
     reach = settings.reach * spacing(positions)
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)
-    core = {  # the look a part shows: its shown colours weighted by how much each is seen
-        p: np.average(shows[member_of[p]], axis=0, weights=weight[member_of[p]])
-        for p in named
-        if p in HAIR_PARTS and member_of[p].any()
-    }
-    unlike = {p for p, look in core.items() if np.linalg.norm(look - skin) < settings.contrast}
+    contrast = np.linalg.norm(shows - skin, axis=1)
+    hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
+    # a part's look: the median of what its Gaussians show, each counted by how much it is seen (a hidden one barely)
+    core = {p: weighted_median(shows[member_of[p]], weight[member_of[p]]) for p in hair_parts}
+    unlike = {p for p in hair_parts if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < settings.contrast}
     distance = np.full((len(grown), len(positions)), np.inf)
     for i, p in enumerate(grown):
         if p in unlike:
             continue
-        looks_like = open_to & unlike_skin & (np.linalg.norm(shows - core[p], axis=1) < to_reference)
+        looks_like = open_to & (contrast >= settings.contrast) & (np.linalg.norm(shows - core[p], axis=1) < to_reference)
         nodes = np.flatnonzero(looks_like | member_of[p])
         graph = _reach_graph(positions, nodes, settings.neighbours, reach)
         distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
