@@ -5,7 +5,9 @@
 testbed:
   heads: null  # avatar ids under data/01_raw/avatars/ with a ground_truth.parquet; null: the demo avatars
   seed: 25
-  # `style` in its own colour (black), or `style/colour`; colours: black, brown, blond, grey, red
+  # `style` in its own colour (black), or `style/colour`; colours: black, brown, blond, grey, red. Styles joined
+  # by `+` grow on one head (the last entry: issue 25's third head, thick brows, a goatee down over the collar and
+  # a mustache drooping past the mouth corners)
   variants:
     - full_beard
     - full_beard/brown
@@ -27,6 +29,7 @@ testbed:
     - joined_brows
     - bald
     - clean_shaven
+    - goatee_long+horseshoe_mustache+thick_brows
   sheet:  # one front and one three-quarter render per variant (the project's CPU renderer)
     image_size: 256
     distance: 2.0  # head sizes from the head's centre

@@ -22,7 +22,7 @@ def test_every_style_writes_known_parts_and_the_issue_lists_them_all():
 
 
 def test_bad_catalogue_entries_name_what_was_expected():
-    with pytest.raises(ValueError, match="unknown style 'goatee'"):
+    with pytest.raises(ValueError, match="unknown style .goatee. in .goatee."):
         parse_variant("goatee")
     with pytest.raises(ValueError, match="unknown colour 'green'"):
         parse_variant("full_beard/green")

@@ -17,8 +17,9 @@ from faceparts_pipeline.datasets import AvatarPLYDataset
 from faceparts_pipeline.testbed import STYLES
 
 HEADS = ("tiny_00", "tiny_01")  # tiny_00 has a beard and a mustache, tiny_01 none
-VARIANTS = ["full_beard", "goatee_long/red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven"]
-NAMES = ["full_beard", "goatee_long_red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven"]
+COMBINED = "goatee_long+horseshoe_mustache+thick_brows"
+VARIANTS = ["full_beard", "goatee_long/red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven", COMBINED]
+NAMES = ["full_beard", "goatee_long_red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven", COMBINED]
 
 
 def _configure(project: Path, seed: int, avatars: list[str] | None = None) -> None:
@@ -63,12 +64,12 @@ def test_testbed_labels_every_changed_gaussian_once_and_reproduces_from_its_seed
             assert (variant[gt.BINDING].to_numpy() == base[gt.BINDING].to_numpy()).all()
             changed = _changed_rows(base, variant)
             card = summary["variants"][f"{head}__{name}"]
-            style = STYLES[card["style"]]
+            parts = {part for name_ in card["style"].split("+") for part in STYLES[name_].parts}
             # every Gaussian that changed is counted once under the label it now has, and only those changed
             assert card["changed"] == len(changed) == sum(card["labelled"].values()), (head, name)
             now = truth["part"].to_numpy()
             assert pd.Series(now[changed]).value_counts().to_dict() == card["labelled"], (head, name)
-            assert set(now[changed]) <= {*style.parts, "skin"}, (head, name)
+            assert set(now[changed]) <= {*parts, "skin"}, (head, name)
             unchanged = np.setdiff1d(np.arange(len(base)), changed)
             assert (now[unchanged] == base_truth["part"].to_numpy()[unchanged]).all(), (head, name)
 
@@ -76,6 +77,9 @@ def test_testbed_labels_every_changed_gaussian_once_and_reproduces_from_its_seed
         assert (grown["full_beard"] == "beard").sum() > 40 and (grown["full_beard"] == "mustache").sum() >= 3
         assert (grown["horseshoe_mustache"] == "mustache").sum() >= 3  # a tiny head has few Gaussians over the lip
         assert (grown["thick_brows"] == "left_eyebrow").sum() > 10 and (grown["thick_brows"] == "right_eyebrow").sum() > 10
+        assert {"beard", "mustache", "left_eyebrow", "right_eyebrow"} <= set(
+            summary["variants"][f"{head}__{COMBINED}"]["labelled"]
+        )
         assert "hair" not in set(grown["bald"])
         assert not {"beard", "mustache"} & set(grown["clean_shaven"])
     assert summary["variants"]["tiny_00__clean_shaven"]["labelled"].get("skin", 0) > 0  # tiny_00's own beard, shaved

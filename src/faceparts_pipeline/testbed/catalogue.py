@@ -357,15 +357,22 @@ def variant_name(head: str, style: str, colour: str | None) -> str:
     return f"{head}__{style}" + (f"_{colour}" if colour else "")
 
 
-def parse_variant(spec: str) -> tuple[Style, str | None]:
-    """A ``style`` or ``style/colour`` entry of the ``testbed.variants`` parameter -> (style, colour or None)."""
-    style_name, _, colour = str(spec).partition("/")
-    if style_name not in STYLES:
-        raise ValueError(f"parameters 'testbed.variants': unknown style {style_name!r}; expected one of {sorted(STYLES)}")
+def parse_variant(spec: str) -> tuple[tuple[Style, ...], str | None]:
+    """A ``style``, ``style/colour`` or ``style+style+.../colour`` entry of the ``testbed.variants`` parameter ->
+    (its styles, the colour or None). Styles joined by ``+`` grow on one head, e.g. the issue's third head,
+    ``goatee_long+horseshoe_mustache+thick_brows``."""
+    names, _, colour = str(spec).partition("/")
+    styles = []
+    for name in names.split("+"):
+        if name not in STYLES:
+            raise ValueError(
+                f"parameters 'testbed.variants': unknown style {name!r} in {spec!r}; expected one of {sorted(STYLES)}"
+            )
+        styles.append(STYLES[name])
     if colour and colour not in COLOURS:
         raise ValueError(
             f"parameters 'testbed.variants': unknown colour {colour!r} in {spec!r}; expected one of {sorted(COLOURS)}"
         )
-    if colour and STYLES[style_name].kind in ("bald", "clean_shaven"):
-        raise ValueError(f"parameters 'testbed.variants': {style_name!r} grows no hair, so it takes no colour ({spec!r})")
-    return STYLES[style_name], colour or None
+    if colour and all(style.kind in ("bald", "clean_shaven") for style in styles):
+        raise ValueError(f"parameters 'testbed.variants': {names!r} grows no hair, so it takes no colour ({spec!r})")
+    return tuple(styles), colour or None

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import logging
 import zlib
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -295,3 +296,28 @@ def grow_style(
     counts = {str(k): int(v) for k, v in pd.Series(out[changed], dtype=object).value_counts().sort_index().items()}
     truth_out = pd.DataFrame({"gaussian": np.arange(n, dtype=np.int32), "part": out.astype(str)})
     return GrownHead(result, truth_out, changed, counts)
+
+
+def grow_styles(
+    table: pd.DataFrame,
+    rig: Rig | None,
+    truth: pd.DataFrame,
+    landmarks: np.ndarray,
+    styles: Sequence[Style],
+    colour: str,
+    seeds: Sequence[np.random.SeedSequence | int],
+) -> GrownHead:
+    """Several styles on one head: first every part any of them clears is cleared, then each grows in turn on the
+    skin the earlier ones left (where two overlap the first keeps its hair). One style is :func:`grow_style`."""
+    if len(styles) == 1:
+        return grow_style(table, rig, truth, landmarks, styles[0], colour, seeds[0])
+    clears = tuple(dict.fromkeys(part for style in styles for part in style.clears))
+    shave = Style("+".join(s.name for s in styles), "bald" if "hair" in clears else "clean_shaven", (), clears=clears)
+    step = grow_style(table, rig, truth, landmarks, shave, colour, 0)
+    changed = step.changed.copy()
+    for style, seed in zip(styles, seeds, strict=True):
+        step = grow_style(step.table, rig, step.truth, landmarks, replace(style, clears=()), colour, seed)
+        changed |= step.changed
+    labels = step.truth["part"].to_numpy()
+    counts = {str(k): int(v) for k, v in pd.Series(labels[changed], dtype=object).value_counts().sort_index().items()}
+    return GrownHead(step.table, step.truth, changed, counts)

@@ -11,7 +11,7 @@ from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.testbed import find_face_landmarks, grow_style, parse_variant, variant_name, variant_seed
+from faceparts_pipeline.testbed import find_face_landmarks, grow_styles, parse_variant, variant_name, variant_seed
 from faceparts_pipeline.testbed.grow import truth_labels
 from faceparts_pipeline.testbed.sheet import DEFAULT_VIEWS, catalogue_sheet, variant_views
 
@@ -43,20 +43,22 @@ def grow_variant(
     spec: str,
 ) -> tuple[pd.DataFrame, Rig | None, pd.DataFrame, dict[str, Any]]:
     """One catalogue variant of one head: its Gaussians, rig (the head's own), truth and a card for the sheet."""
-    style, colour = parse_variant(spec)
-    name = variant_name(head, style.name, colour)
-    colour = colour or style.colour
+    styles, colour = parse_variant(spec)
+    style_name = "+".join(s.name for s in styles)
+    name = variant_name(head, style_name, colour)
+    colour = colour or styles[0].colour
     seed = int(params["seed"])
     points = landmarks.sort_values("landmark")[["x", "y", "z"]].to_numpy(np.float64)
-    grown = grow_style(point_cloud, rig, ground_truth, points, style, colour, variant_seed(seed, head, style.name, colour))
+    seeds = [variant_seed(seed, head, s.name, colour) for s in styles]
+    grown = grow_styles(point_cloud, rig, ground_truth, points, styles, colour, seeds)
     table = gt.with_attrs(grown.table, grown.table, **{gt.ATTR_AVATAR: name})
     log.info("testbed: %s: %d Gaussians changed, labelled %s", name, int(grown.changed.sum()), grown.counts)
     card = {
         "variant": name,
         "head": head,
-        "style": style.name,
-        "kind": style.kind,
-        "colour": colour if style.kind not in ("bald", "clean_shaven") else None,
+        "style": style_name,
+        "kind": "+".join(s.kind for s in styles),
+        "colour": colour if any(s.kind not in ("bald", "clean_shaven") for s in styles) else None,
         "seed": seed,
         "changed": int(grown.changed.sum()),
         "labelled": grown.counts,

@@ -15,13 +15,14 @@ def variant_ids(heads: list[str], specs: list[str]) -> list[str]:
     out = []
     for head in heads:
         for spec in specs:
-            style, colour = parse_variant(spec)
-            out.append(variant_name(head, style.name, colour))
+            styles, colour = parse_variant(spec)
+            out.append(variant_name(head, "+".join(s.name for s in styles), colour))
     return out
 
 
 def create_pipeline(heads: list[str], specs: list[str]) -> Pipeline:
-    """Grows every catalogue entry (``style`` or ``style/colour``) on every head; writes each as an avatar folder."""
+    """Grows every catalogue entry (``style``, ``style/colour``, ``style+style/colour``) on every head;
+    writes each as an avatar folder."""
     nodes_: list = []
     cards: list[str] = []
     for head in heads:
@@ -38,8 +39,8 @@ def create_pipeline(heads: list[str], specs: list[str]) -> Pipeline:
         nodes_.append(node(card, inputs, f"{head}.testbed_card", name=f"{head}.testbed_head_card"))
         cards.append(f"{head}.testbed_card")
         for spec in specs:
-            style, colour = parse_variant(spec)
-            name = variant_name(head, style.name, colour)
+            styles, colour = parse_variant(spec)
+            name = variant_name(head, "+".join(s.name for s in styles), colour)
             grow = update_wrapper(partial(nodes.grow_variant, head=head, spec=spec), nodes.grow_variant)
             nodes_.append(
                 node(
