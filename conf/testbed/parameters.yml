@@ -55,7 +55,7 @@ avatars:
   - lam_nyx__joined_brows
   - lam_nyx__bald
   - lam_nyx__clean_shaven
-  - lam_nyx__goatee_long+horseshoe_mustache+thick_brows
+  - lam_nyx__goatee_long-horseshoe_mustache-thick_brows
   - lam_p2-1__full_beard
   - lam_p2-1__full_beard_brown
   - lam_p2-1__full_beard_blond
@@ -76,4 +76,4 @@ avatars:
   - lam_p2-1__joined_brows
   - lam_p2-1__bald
   - lam_p2-1__clean_shaven
-  - lam_p2-1__goatee_long+horseshoe_mustache+thick_brows
+  - lam_p2-1__goatee_long-horseshoe_mustache-thick_brows

@@ -19,7 +19,7 @@ from faceparts_pipeline.testbed import STYLES
 HEADS = ("tiny_00", "tiny_01")  # tiny_00 has a beard and a mustache, tiny_01 none
 COMBINED = "goatee_long+horseshoe_mustache+thick_brows"
 VARIANTS = ["full_beard", "goatee_long/red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven", COMBINED]
-NAMES = ["full_beard", "goatee_long_red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven", COMBINED]
+NAMES = ["full_beard", "goatee_long_red", "horseshoe_mustache", "thick_brows", "bald", "clean_shaven", COMBINED.replace("+", "-")]
 
 
 def _configure(project: Path, seed: int, avatars: list[str] | None = None) -> None:
@@ -78,7 +78,7 @@ def test_testbed_labels_every_changed_gaussian_once_and_reproduces_from_its_seed
         assert (grown["horseshoe_mustache"] == "mustache").sum() >= 3  # a tiny head has few Gaussians over the lip
         assert (grown["thick_brows"] == "left_eyebrow").sum() > 10 and (grown["thick_brows"] == "right_eyebrow").sum() > 10
         assert {"beard", "mustache", "left_eyebrow", "right_eyebrow"} <= set(
-            summary["variants"][f"{head}__{COMBINED}"]["labelled"]
+            summary["variants"][f"{head}__{NAMES[-1]}"]["labelled"]
         )
         assert "hair" not in set(grown["bald"])
         assert not {"beard", "mustache"} & set(grown["clean_shaven"])

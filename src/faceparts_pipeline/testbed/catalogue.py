@@ -352,8 +352,11 @@ class Variant:
     name: str = field(default="")
 
 
-def variant_name(head: str, style: str, colour: str | None) -> str:
-    """The avatar id of a variant: ``<head>__<style>`` or ``<head>__<style>_<colour>``."""
+def variant_name(head: str, style: str | tuple[Style, ...], colour: str | None) -> str:
+    """The avatar id of a variant: ``<head>__<style>`` or ``<head>__<style>_<colour>``; several styles are joined by
+    ``-`` (Kedro's names allow no ``+``)."""
+    if not isinstance(style, str):
+        style = "-".join(s.name for s in style)
     return f"{head}__{style}" + (f"_{colour}" if colour else "")
 
 

@@ -45,7 +45,7 @@ def grow_variant(
     """One catalogue variant of one head: its Gaussians, rig (the head's own), truth and a card for the sheet."""
     styles, colour = parse_variant(spec)
     style_name = "+".join(s.name for s in styles)
-    name = variant_name(head, style_name, colour)
+    name = variant_name(head, styles, colour)
     colour = colour or styles[0].colour
     seed = int(params["seed"])
     points = landmarks.sort_values("landmark")[["x", "y", "z"]].to_numpy(np.float64)

@@ -16,7 +16,7 @@ def variant_ids(heads: list[str], specs: list[str]) -> list[str]:
     for head in heads:
         for spec in specs:
             styles, colour = parse_variant(spec)
-            out.append(variant_name(head, "+".join(s.name for s in styles), colour))
+            out.append(variant_name(head, styles, colour))
     return out
 
 
@@ -40,7 +40,7 @@ def create_pipeline(heads: list[str], specs: list[str]) -> Pipeline:
         cards.append(f"{head}.testbed_card")
         for spec in specs:
             styles, colour = parse_variant(spec)
-            name = variant_name(head, "+".join(s.name for s in styles), colour)
+            name = variant_name(head, styles, colour)
             grow = update_wrapper(partial(nodes.grow_variant, head=head, spec=spec), nodes.grow_variant)
             nodes_.append(
                 node(
