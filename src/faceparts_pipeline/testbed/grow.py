@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 import zlib
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -204,9 +204,11 @@ def grow_style(
     style: Style,
     colour: str,
     seed: np.random.SeedSequence | int,
+    frozen: np.ndarray | None = None,
 ) -> GrownHead:
     """One variant of a head: ``style`` in ``colour`` grown where the face's ``landmarks`` (478 MediaPipe points on
-    the neutral head, world space) place it; the same inputs and seed give the same variant."""
+    the neutral head, world space) place it; the same inputs and seed give the same variant. ``frozen`` Gaussians
+    (another style's hair) are neither cleared nor grown on."""
     rng = np.random.default_rng(seed)
     n = len(table)
     labels = truth_labels(truth, n)
@@ -222,11 +224,12 @@ def grow_style(
     standoff, length, angle = rng.uniform(0.6, 1.4, n), rng.uniform(0.7, 1.3, n), rng.normal(0.0, 0.3, n)
     opacity = rng.uniform(*style.opacity, n)
 
-    cleared = np.isin(labels, style.clears)
+    frozen = np.zeros(n, dtype=bool) if frozen is None else np.asarray(frozen, dtype=bool)
+    cleared = np.isin(labels, style.clears) & ~frozen
     if style.kind == "bald" and rigged and cleared.any():
         cleared |= _loose_near(placed, _gaps(placed, rig), labels, cleared, frame)
     hair = np.full(n, "", dtype=object)
-    allowed = np.isin(labels, (*style.allowed, *style.clears))
+    allowed = np.isin(labels, (*style.allowed, *style.clears)) & ~frozen
     # hair grows on the skin one sees: facing out of the head, and in front in some view (not the inside of the
     # mouth, nor what LAM hides behind its translucent skin)
     eligible = outer_layer(uv, rho, allowed & (facing > _MIN_FACING) & seen_gaussians(placed, frame))
@@ -307,16 +310,13 @@ def grow_styles(
     colour: str,
     seeds: Sequence[np.random.SeedSequence | int],
 ) -> GrownHead:
-    """Several styles on one head: first every part any of them clears is cleared, then each grows in turn on the
-    skin the earlier ones left (where two overlap the first keeps its hair). One style is :func:`grow_style`."""
-    if len(styles) == 1:
-        return grow_style(table, rig, truth, landmarks, styles[0], colour, seeds[0])
-    clears = tuple(dict.fromkeys(part for style in styles for part in style.clears))
-    shave = Style("+".join(s.name for s in styles), "bald" if "hair" in clears else "clean_shaven", (), clears=clears)
-    step = grow_style(table, rig, truth, landmarks, shave, colour, 0)
+    """Several styles on one head, each in turn: a style clears and grows on what the earlier ones left, never on
+    their hair (where two overlap the first keeps its hair). One style is :func:`grow_style`."""
+    step = grow_style(table, rig, truth, landmarks, styles[0], colour, seeds[0])
     changed = step.changed.copy()
-    for style, seed in zip(styles, seeds, strict=True):
-        step = grow_style(step.table, rig, step.truth, landmarks, replace(style, clears=()), colour, seed)
+    for style, seed in zip(styles[1:], seeds[1:], strict=True):
+        hair = changed & (step.truth["part"].to_numpy() != SKIN)
+        step = grow_style(step.table, rig, step.truth, landmarks, style, colour, seed, frozen=hair)
         changed |= step.changed
     labels = step.truth["part"].to_numpy()
     counts = {str(k): int(v) for k, v in pd.Series(labels[changed], dtype=object).value_counts().sort_index().items()}
