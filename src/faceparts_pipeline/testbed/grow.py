@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -203,9 +204,11 @@ def grow_style(
     style: Style,
     colour: str,
     seed: np.random.SeedSequence | int,
+    frozen: np.ndarray | None = None,
 ) -> GrownHead:
     """One variant of a head: ``style`` in ``colour`` grown where the face's ``landmarks`` (478 MediaPipe points on
-    the neutral head, world space) place it; the same inputs and seed give the same variant."""
+    the neutral head, world space) place it; the same inputs and seed give the same variant. ``frozen`` Gaussians
+    (another style's hair) are neither cleared nor grown on."""
     rng = np.random.default_rng(seed)
     n = len(table)
     labels = truth_labels(truth, n)
@@ -221,11 +224,12 @@ def grow_style(
     standoff, length, angle = rng.uniform(0.6, 1.4, n), rng.uniform(0.7, 1.3, n), rng.normal(0.0, 0.3, n)
     opacity = rng.uniform(*style.opacity, n)
 
-    cleared = np.isin(labels, style.clears)
+    frozen = np.zeros(n, dtype=bool) if frozen is None else np.asarray(frozen, dtype=bool)
+    cleared = np.isin(labels, style.clears) & ~frozen
     if style.kind == "bald" and rigged and cleared.any():
         cleared |= _loose_near(placed, _gaps(placed, rig), labels, cleared, frame)
     hair = np.full(n, "", dtype=object)
-    allowed = np.isin(labels, (*style.allowed, *style.clears))
+    allowed = np.isin(labels, (*style.allowed, *style.clears)) & ~frozen
     # hair grows on the skin one sees: facing out of the head, and in front in some view (not the inside of the
     # mouth, nor what LAM hides behind its translucent skin)
     eligible = outer_layer(uv, rho, allowed & (facing > _MIN_FACING) & seen_gaussians(placed, frame))
@@ -295,3 +299,25 @@ def grow_style(
     counts = {str(k): int(v) for k, v in pd.Series(out[changed], dtype=object).value_counts().sort_index().items()}
     truth_out = pd.DataFrame({"gaussian": np.arange(n, dtype=np.int32), "part": out.astype(str)})
     return GrownHead(result, truth_out, changed, counts)
+
+
+def grow_styles(
+    table: pd.DataFrame,
+    rig: Rig | None,
+    truth: pd.DataFrame,
+    landmarks: np.ndarray,
+    styles: Sequence[Style],
+    colour: str,
+    seeds: Sequence[np.random.SeedSequence | int],
+) -> GrownHead:
+    """Several styles on one head, each in turn: a style clears and grows on what the earlier ones left, never on
+    their hair (where two overlap the first keeps its hair). One style is :func:`grow_style`."""
+    step = grow_style(table, rig, truth, landmarks, styles[0], colour, seeds[0])
+    changed = step.changed.copy()
+    for style, seed in zip(styles[1:], seeds[1:], strict=True):
+        hair = changed & (step.truth["part"].to_numpy() != SKIN)
+        step = grow_style(step.table, rig, step.truth, landmarks, style, colour, seed, frozen=hair)
+        changed |= step.changed
+    labels = step.truth["part"].to_numpy()
+    counts = {str(k): int(v) for k, v in pd.Series(labels[changed], dtype=object).value_counts().sort_index().items()}
+    return GrownHead(step.table, step.truth, changed, counts)
