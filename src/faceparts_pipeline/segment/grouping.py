@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from faceparts_pipeline.segment.cluster import cluster_channels, clustering_options
-from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts
+from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, tails_to_mustache
 from faceparts_pipeline.segment.region_split import (
     SplitSettings,
     fill_by_footprint,
@@ -193,6 +193,7 @@ def group_segments(
             named["hair"] = hair_segment_of(channel, cluster, regions)
             channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours, hair_segment=named["hair"])
         if growing:
+            channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)
             channel, cluster, unlike = extend_parts(channel, cluster, named, world, colours, opacity, shown, regions, grow)
             named = {p: key for p, key in named.items() if p not in unlike}
         if settings.fill_parts and coverage_votes is not None:

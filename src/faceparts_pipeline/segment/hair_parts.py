@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
 from faceparts_pipeline.segment.cluster import NOISE
@@ -95,6 +95,38 @@ def skin_look(colours: np.ndarray, regions: np.ndarray) -> np.ndarray | None:
     regions = np.asarray(regions).astype(str)
     zone = np.isin(regions, SKIN_REFERENCE) if np.isin(regions, SKIN_REFERENCE).any() else regions == "skin"
     return np.median(lab(np.asarray(colours)[zone]), axis=0) if zone.any() else None
+
+
+def tails_to_mustache(
+    channels: np.ndarray,
+    clusters: np.ndarray,
+    named: Mapping[str, tuple[int, int]],
+    positions: np.ndarray,
+    settings: HairSettings = HairSettings(),
+) -> tuple[np.ndarray, np.ndarray]:
+    """New ``(channel, cluster)``: pieces of the beard that hang off the mustache and are smaller than it join it.
+
+    A horseshoe or drooping mustache runs down past the mouth corners into the beard zone, where its tails seed a
+    "beard" of their own; a beard on the chin joined to the mustache (a circle beard) is larger than it and stays.
+    """
+    channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
+    if "beard" not in named or "mustache" not in named:
+        return channels, clusters
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    mustache = (channels == named["mustache"][0]) & (clusters == named["mustache"][1])
+    positions = np.asarray(positions, dtype=np.float64)
+    reach = settings.reach * spacing(positions)
+    on_beard = np.flatnonzero(beard)
+    count, piece = connected_components(_reach_graph(positions, on_beard, settings.neighbours, reach), directed=False)
+    gap, _ = cKDTree(positions[mustache]).query(positions[on_beard])
+    size = int(mustache.sum())
+    for p in range(count):
+        inside = piece == p
+        if gap[inside].min() <= reach and inside.sum() < size:  # within reach of the mustache
+            moved = on_beard[inside]
+            channels[moved], clusters[moved] = named["mustache"]
+            log.info("%d beard Gaussians hang off the mustache (%d): its tails, they join it", len(moved), size)
+    return channels, clusters
 
 
 def extend_parts(
