@@ -79,6 +79,7 @@ MAKE_TARGETS = {
     "realdata": "dry-run",  # links ../shared/realdata: tests/pipelines/test_real_heads.py runs the real heads
     "realheads": "dry-run",  # segment, swap, evaluate on the real heads: minutes
     "lint": "dry-run",  # CI runs it itself (.ci/run), on the repository rather than this copy
+    "js": "dry-run",  # npm ci of js/: make test runs it before this suite
 }
 TORCH_INDEX = re.compile(r"https://download\.pytorch\.org/whl/(cpu|cu\d+)")
 TINY_EVALUATE = {"image_size": 128, "timesteps": 2, "views": {"front": [0.0, 0.0]}, "classes": {"hair": ["hair"]}}
