@@ -349,6 +349,9 @@ def readme_project(tmp_path_factory) -> Path:
     (root / "src").mkdir()  # the package itself is the installed one
     shutil.copytree(PROJECT_ROOT / "conf" / "base", root / "conf" / "base")
     shutil.copytree(PROJECT_ROOT / "notebooks", root / "notebooks")
+    (root / "js").mkdir()  # what the Makefile's js target reads (make -n test names it)
+    for name in ("package.json", "package-lock.json"):
+        shutil.copy(PROJECT_ROOT / "js" / name, root / "js")
     (root / "conf" / "local").mkdir()
     shutil.copy(PROJECT_ROOT / "conf" / "logging.yml", root / "conf")
     conf = PROJECT_ROOT / "conf" / "base"

@@ -193,9 +193,11 @@ def group_segments(
             named["hair"] = hair_segment_of(channel, cluster, regions)
             channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours, hair_segment=named["hair"])
         if growing:
+            # the tails of a drooping mustache, where they seeded a beard: before it grows, and where growing joined them
             channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)
             channel, cluster, unlike = extend_parts(channel, cluster, named, world, colours, opacity, shown, regions, grow)
             named = {p: key for p, key in named.items() if p not in unlike}
+            channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)
         if settings.fill_parts and coverage_votes is not None:
             channel, cluster = fill_by_footprint(
                 channel, cluster, named, world, coverage_votes, settings, elongation, float(semantic.get("min_elongation", 2.0))
