@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pytest
 
@@ -40,3 +42,17 @@ def test_training_stops_when_the_loss_settles_and_seeds_repeat_it(tiny_avatar):
     assert first.loss_history == second.loss_history
     inputs = PointInputs.build(xyz, SMALL)
     np.testing.assert_array_equal(first.model.label(inputs), second.model.label(inputs))
+
+
+def test_two_trainings_at_once_in_one_process_give_what_each_gives_alone(tiny_avatar):
+    """A Dask worker with two threads trains two avatars at once: each model draws only from its own generator."""
+    world = globalize(tiny_avatar.gaussians, tiny_avatar.rig, tiny_avatar.rig.neutral_timestep)
+    xyz, targets = normalized_positions(world), gaussian_features(world)
+    configs = [TrainingConfig(epochs=6, batch_size=512, seed=seed, stop_patience=0) for seed in (1, 2)]
+    alone = [train_disentangler(xyz, targets, SMALL, config, progress=False) for config in configs]
+    with ThreadPoolExecutor(2) as pool:
+        together = list(pool.map(lambda c: train_disentangler(xyz, targets, SMALL, c, progress=False), configs))
+    inputs = PointInputs.build(xyz, SMALL)
+    for one, other in zip(alone, together, strict=True):
+        assert one.loss_history == other.loss_history
+        np.testing.assert_array_equal(one.model.label(inputs), other.model.label(inputs))

@@ -7,6 +7,7 @@ paper's ablations.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -62,12 +63,31 @@ class Disentangler(nn.Module):
         if config.k < 2:
             raise ValueError(f"segment parameter 'k': expected a bottleneck of at least 2 channels, found {config.k}")
         self.config = config
-        torch.manual_seed(config.seed)
+        # the model's own random stream (initial weights, then the Gumbel noise), never torch's global one: two
+        # models trained at once in one process (threads of a Dask worker) would otherwise draw from each other's.
+        # It is the stream torch.manual_seed(seed) gave before, drawn in the same order: the same numbers.
+        self._generators = {"cpu": torch.Generator().manual_seed(config.seed)}
         self.encoding = HashGridEncoding(config.hash_grid, seed=config.seed) if config.use_hash_grid else None
         width = self.encoding.output_dim if self.encoding is not None else 3
         d = config.hidden
-        self.encoder = nn.Sequential(nn.Linear(width, d), nn.ReLU(), nn.Linear(d, d), nn.ReLU(), nn.Linear(d, config.k))
-        self.decoder = nn.Sequential(nn.Linear(config.k, d), nn.ReLU(), nn.Linear(d, FEATURE_DIM))
+        self.encoder = nn.Sequential(self._linear(width, d), nn.ReLU(), self._linear(d, d), nn.ReLU(), self._linear(d, config.k))
+        self.decoder = nn.Sequential(self._linear(config.k, d), nn.ReLU(), self._linear(d, FEATURE_DIM))
+
+    def _linear(self, n_in: int, n_out: int) -> nn.Linear:
+        """``nn.Linear`` with its default initialisation (``reset_parameters``) drawn from the model's generator."""
+        layer = nn.utils.skip_init(nn.Linear, n_in, n_out)
+        generator = self._generators["cpu"]
+        nn.init.kaiming_uniform_(layer.weight, a=math.sqrt(5), generator=generator)
+        bound = 1 / math.sqrt(n_in) if n_in > 0 else 0
+        nn.init.uniform_(layer.bias, -bound, bound, generator=generator)
+        return layer
+
+    def _generator(self, device: torch.device) -> torch.Generator:
+        """The model's generator on ``device`` (another device's starts from the seed, as the global one did)."""
+        key = str(device)
+        if key not in self._generators:
+            self._generators[key] = torch.Generator(device=device).manual_seed(self.config.seed)
+        return self._generators[key]
 
     def logits(self, inputs: PointInputs, ids: torch.Tensor) -> torch.Tensor:
         """Bottleneck logits of the points ``ids``."""
@@ -78,12 +98,19 @@ class Disentangler(nn.Module):
         return self.encoder(encoded.to(self.encoder[0].weight.device))
 
     def bottleneck(self, logits: torch.Tensor, tau: float, hard: bool = False) -> torch.Tensor:
-        """Channel weights: Gumbel-Softmax while training (torch's own), or plain softmax.
+        """Channel weights: Gumbel-Softmax while training (torch's formula, the model's noise), or plain softmax.
 
         ``hard`` gives one-hot samples with the soft sample's gradient (straight-through).
         """
-        if self.config.gumbel:
-            return nn.functional.gumbel_softmax(logits, tau=tau, hard=hard)
+        if self.config.gumbel:  # nn.functional.gumbel_softmax, line for line, with the noise from our generator
+            noise = torch.empty_like(logits, memory_format=torch.legacy_contiguous_format)
+            gumbels = -noise.exponential_(generator=self._generator(logits.device)).log()  # ~Gumbel(0, 1)
+            y_soft = ((logits + gumbels) / tau).softmax(-1)
+            if not hard:
+                return y_soft
+            index = y_soft.max(-1, keepdim=True)[1]
+            y_hard = torch.zeros_like(logits, memory_format=torch.legacy_contiguous_format).scatter_(-1, index, 1.0)
+            return y_hard - y_soft.detach() + y_soft
         probs = torch.softmax(logits / tau, dim=-1)
         if hard:
             one_hot = nn.functional.one_hot(probs.argmax(dim=-1), probs.shape[-1]).to(probs.dtype)

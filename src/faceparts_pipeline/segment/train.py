@@ -124,7 +124,6 @@ def train_disentangler(
         raise ValueError("segment training: epochs and batch_size must be positive")
     if config.stop_patience < 0 or not 0.0 <= config.stop_min_delta < 1.0:
         raise ValueError("segment training: expected stop_patience >= 0 and stop_min_delta in [0, 1)")
-    torch.manual_seed(config.seed)
     inputs = PointInputs.build(xyz, model_config)
     # CUDA when present (the hash grid then runs as plain torch ops); the CPU path needs nothing more
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
