@@ -7,6 +7,7 @@ MLflow run, stop with the node, the avatar and the cause, and survive a worker k
 
 from __future__ import annotations
 
+import faulthandler
 import json
 import os
 import shutil
@@ -20,13 +21,16 @@ import pandas as pd
 import pytest
 import yaml
 from distributed import Client, LocalCluster
+from kedro.framework.hooks.manager import _create_hook_manager
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
+from kedro.io import DataCatalog, MemoryDataset
 from kedro.io.core import Version
+from kedro.pipeline import node, pipeline
 from kedro_datasets.pandas import ParquetDataset
 
 from faceparts_pipeline.runners import DaskRunner, NodeFailedError
-from faceparts_pipeline.runners.dask_runner import cluster_shape
+from faceparts_pipeline.runners.dask_runner import WorkerError, cluster_shape
 from tests.pipelines.conftest import PROJECT_ROOT, TINY, TINY_SEGMENT, TINY_SWEEP, _merge, latest_run, tracking_client
 
 AVATARS = ["tiny_00", "tiny_01", "tiny_02"]
@@ -37,6 +41,17 @@ SWAP = {
         {"source": "tiny_00", "segments": ["beard"], "target": "tiny_02"},
     ]
 }
+
+
+CASE_TIMEOUT_S = 600  # a case that runs longer is a hang: dump every thread's stack and end this process
+
+
+@pytest.fixture(autouse=True)
+def hang_guard():
+    """No case can hang the suite: past ``CASE_TIMEOUT_S`` the process prints every thread's traceback and exits."""
+    faulthandler.dump_traceback_later(CASE_TIMEOUT_S, exit=True)
+    yield
+    faulthandler.cancel_dump_traceback_later()
 
 
 def _latest(path: Path) -> pd.DataFrame:
@@ -130,6 +145,14 @@ def test_segment_on_two_workers_gives_the_sequential_tables_and_one_mlflow_run(t
     assert set(AVATARS) <= artifacts  # each avatar's pictures, logged by the workers
 
 
+def test_one_worker_with_two_threads_gives_the_sequential_tables(tiny_project):
+    runner = DaskRunner(n_workers=1, threads_per_worker=2)  # two nodes at once in one worker process
+    tiny_project.run("segment", runner=runner)
+    for name, table in tiny_project.segments().items():
+        pd.testing.assert_frame_equal(table, tiny_project.cache["segments"][name], obj=name)
+    assert len({t["worker"] for t in runner.task_stream}) == 1
+
+
 def test_sweep_on_the_cluster_logs_a_child_run_per_cell_under_the_run(tiny_project):
     tiny_project.run("sweep", runner=DaskRunner(n_workers=2))
     client = tracking_client()
@@ -186,6 +209,46 @@ def test_a_failing_node_stops_the_run_naming_node_avatar_and_cause(tiny_project)
     assert "avatar 'tiny_01'" in str(info.value) and "no segment named or numbered 'beard'" in str(info.value)
     assert "no segment named" in str(info.value.__cause__)  # the original error, with its traceback
     assert _snapshot(out) == before  # nothing of the finished avatars touched
+
+
+def _overflow(depth: int) -> None:
+    """A node whose error Dask cannot send as itself: a RecursionError's traceback is too deep to pickle."""
+
+    def recurse(n: int) -> int:
+        return recurse(n + 1) + 1
+
+    recurse(depth)
+
+
+class HoldsALock(Exception):
+    """An error that does not pickle at all (a lock among its attributes)."""
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.lock = threading.Lock()
+
+
+def _lock_error(depth: int) -> None:
+    raise HoldsALock(f"cannot go on at depth {depth}")
+
+
+@pytest.mark.parametrize(
+    ("func", "error_type", "says"),
+    [(_overflow, "RecursionError", "maximum recursion depth exceeded"), (_lock_error, "HoldsALock", "cannot go on")],
+)
+def test_an_error_that_cannot_be_pickled_fails_the_run_naming_node_avatar_and_cause(tiny_project, func, error_type, says):
+    failing = pipeline([node(func, "params:depth", None, name="fragile")], namespace="tiny_00", parameters={"params:depth"})
+    catalog = DataCatalog({"params:depth": MemoryDataset(0)})
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True) as cluster:  # an external scheduler
+        runner = DaskRunner(address=cluster.scheduler_address)
+        with pytest.raises(NodeFailedError) as info:  # before the fix Dask's client never heard of the failure
+            runner.run(failing, catalog, hook_manager=_create_hook_manager())
+    assert info.value.node == "tiny_00.fragile" and info.value.avatar == "tiny_00"
+    assert f"node 'tiny_00.fragile' failed for avatar 'tiny_00': {error_type}: " in str(info.value)
+    assert says in str(info.value)
+    cause = info.value.__cause__
+    assert isinstance(cause, WorkerError) and cause.error_type.endswith(error_type)
+    assert "Traceback (most recent call last)" in cause.worker_traceback and func.__name__ in cause.worker_traceback
 
 
 def test_a_worker_killed_mid_task_is_replaced_and_the_run_completes(tiny_project):

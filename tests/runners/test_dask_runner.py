@@ -30,5 +30,6 @@ def test_the_dask_runner_cases_pass_in_a_fresh_process():
     )
     print(result.stdout[-6000:])
     assert result.returncode == 0, result.stdout[-6000:] + result.stderr[-3000:]
-    # every case ran: the cluster shape, segment, sweep, swap/evaluate, a failing node, a lost worker
-    assert re.search(r"^6 passed", result.stdout, re.M), result.stdout[-2000:]
+    # every case ran: the cluster shape, segment on 2 x 1 and on 1 x 2, sweep, swap/evaluate, a failing node,
+    # two errors that cannot be pickled, a lost worker
+    assert re.search(r"^9 passed", result.stdout, re.M), result.stdout[-2000:]

@@ -29,7 +29,9 @@ from __future__ import annotations
 
 import logging
 import os
+import threading
 import time
+import traceback
 from collections import Counter
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -42,9 +44,12 @@ import cloudpickle
 import kedro.framework.project as kedro_project
 import mlflow
 import numba
+import tblib.pickling_support
 import torch
-from distributed import Client, LocalCluster, as_completed, get_task_stream
+from distributed import Client, LocalCluster, get_task_stream, wait
+from distributed.core import collect_causes
 from distributed.diagnostics.plugin import WorkerPlugin
+from distributed.protocol import pickle as dask_pickle
 from kedro.framework.hooks.manager import _create_hook_manager
 from kedro.io import DataCatalog, MemoryDataset
 from kedro.runner import AbstractRunner
@@ -66,7 +71,34 @@ class NodeFailedError(RuntimeError):
     def __init__(self, node: str, avatar: str | None, cause: BaseException):
         self.node, self.avatar = node, avatar
         where = f"avatar '{avatar}'" if avatar else "no avatar (a pipeline-wide node)"
-        super().__init__(f"node '{node}' failed for {where}: {type(cause).__name__}: {cause}")
+        kind = cause.error_type if isinstance(cause, WorkerError) else type(cause).__name__
+        super().__init__(f"node '{node}' failed for {where}: {kind}: {cause}")
+
+
+class WorkerError(Exception):
+    """What a node raised on a worker when the error itself could not travel (it, or its traceback, does not pickle).
+
+    Dask hangs on such an error (the client never marks the task failed), so the worker sends this
+    instead: the original type's name, its message and the formatted traceback, all plain strings.
+    """
+
+    MAX_TRACEBACK = 6000  # characters kept (head and tail): Dask truncates longer errors
+
+    def __init__(self, node: str, error_type: str, message: str, worker_traceback: str):
+        super().__init__(node, error_type, message, worker_traceback)  # plain args: pickles as itself
+        self.node, self.error_type, self.message, self.worker_traceback = node, error_type, message, worker_traceback
+
+    @classmethod
+    def of(cls, node: str, error: BaseException) -> WorkerError:
+        """The portable stand-in for ``error`` (its chain of causes formatted, repeated frames folded by ``traceback``)."""
+        text = "".join(traceback.format_exception(error))
+        if len(text) > cls.MAX_TRACEBACK:
+            half = cls.MAX_TRACEBACK // 2
+            text = f"{text[:half]}\n[... {len(text) - 2 * half} characters left out ...]\n{text[-half:]}"
+        return cls(node, type(error).__qualname__, str(error)[:1000], text)
+
+    def __str__(self) -> str:
+        return f"{self.message}\n\nTraceback on the worker (the error could not be sent as itself):\n{self.worker_traceback}"
 
 
 def available_cores() -> int:
@@ -126,15 +158,50 @@ def _is_memory(catalog: Any, name: str) -> bool:
     return isinstance(catalog.get(name, fallback_to_runtime_pattern=True), MemoryDataset) and not name.startswith("params:")
 
 
-_BOOTSTRAPPED: set[str] = set()
+_BOOTSTRAP_LOCK = threading.Lock()
+_BOOTSTRAPPED: dict[str, str | None] = {}  # package name -> the MLflow tracking URI set for it
 
 
-def _bootstrap(package_name: str | None) -> None:
-    """Configure the Kedro project once per worker process (settings, logging), as Kedro's ParallelRunner does."""
-    if package_name and package_name not in _BOOTSTRAPPED:
-        kedro_project.configure_project(package_name)
-        kedro_project.configure_logging(kedro_project.LOGGING)  # type: ignore[arg-type]
-        _BOOTSTRAPPED.add(package_name)
+def bootstrap_worker(package_name: str | None, tracking_uri: str | None) -> None:
+    """Configure the Kedro project (settings, pipelines, logging) and MLflow's tracking URI once per process.
+
+    All of them are process-global, and Kedro's project settings are not safe to configure from two
+    threads at once: a worker with several threads runs this under a lock, once (the plugin at worker
+    start-up, or the first task of a process that has not got it yet). Kedro's ``configure_project``
+    applies the project's logging configuration itself.
+    """
+    with _BOOTSTRAP_LOCK:
+        key = package_name or ""
+        if key in _BOOTSTRAPPED and _BOOTSTRAPPED[key] == tracking_uri:
+            return
+        if package_name and key not in _BOOTSTRAPPED:
+            kedro_project.configure_project(package_name)
+        if tracking_uri:
+            mlflow.set_tracking_uri(tracking_uri)
+        _BOOTSTRAPPED[key] = tracking_uri
+
+
+class ProjectBootstrap(WorkerPlugin):
+    """Bootstraps the project in every worker process at its start-up (and in workers that join later)."""
+
+    name = "faceparts-project-bootstrap"
+
+    def __init__(self, package_name: str | None, tracking_uri: str | None):
+        self.package_name, self.tracking_uri = package_name, tracking_uri
+
+    def setup(self, worker: Any) -> None:
+        bootstrap_worker(self.package_name, self.tracking_uri)
+
+
+def _travels(error: BaseException) -> bool:
+    """Whether Dask can send ``error`` and its traceback to the client as they are (what its ``error_message`` tries)."""
+    try:
+        tblib.pickling_support.install(error, *collect_causes(error))
+        dask_pickle.loads(dask_pickle.dumps(error))
+        dask_pickle.loads(dask_pickle.dumps(error.__traceback__))
+    except Exception:  # noqa: BLE001 - any failure to pickle means it cannot travel
+        return False
+    return True
 
 
 def _replace_lost_attempt(node: Node, catalog: DataCatalog) -> None:
@@ -162,10 +229,33 @@ def _run_node_distributed(  # noqa: PLR0913
     memory_outputs: list[str],
     *upstream: dict[str, Any],
 ) -> dict[str, Any]:
-    """Run one node on a worker with the session's hooks; return its memory outputs for the tasks that need them."""
-    _bootstrap(package_name)
-    if tracking_uri:
-        mlflow.set_tracking_uri(tracking_uri)
+    """Run one node on a worker with the session's hooks; return its memory outputs for the tasks that need them.
+
+    An error that cannot travel to the client as itself is replaced by a :class:`WorkerError` (raised
+    outside the ``except``, so the unpicklable original is not its context).
+    """
+    try:
+        return _run_node(node, catalog, plugins, tracking_uri, package_name, is_async, run_id, memory_outputs, upstream)
+    except Exception as error:
+        if _travels(error):
+            raise
+        log.error("node %s raised an error that cannot be sent as itself; sending its text", node.name)
+        portable = WorkerError.of(node.name, error)
+    raise portable
+
+
+def _run_node(  # noqa: PLR0913
+    node: Node,
+    catalog: DataCatalog,
+    plugins: bytes,
+    tracking_uri: str | None,
+    package_name: str | None,
+    is_async: bool,
+    run_id: str | None,
+    memory_outputs: list[str],
+    upstream: tuple[dict[str, Any], ...],
+) -> dict[str, Any]:
+    bootstrap_worker(package_name, tracking_uri)  # a no-op where the plugin did it
     for results in upstream:
         for name, data in results.items():
             if name in node.inputs:
@@ -201,9 +291,14 @@ class DaskRunner(AbstractRunner):
         threads_per_worker: int | None = None,
         task_threads: int | None = None,
         is_async: bool = False,
+        no_workers_timeout: float = 300.0,
+        check_s: float = 10.0,
     ):
-        """``task_threads``: torch / numba threads per task (default on a local cluster: cores / (workers x threads))."""
+        """``task_threads``: torch / numba threads per task (default on a local cluster: cores / (workers x threads));
+        ``no_workers_timeout``: seconds a scheduler may have no worker before the run fails; ``check_s``: how often
+        the scheduler is asked, while nothing finishes."""
         super().__init__(is_async=is_async)
+        self._no_workers_timeout, self._check_s = float(no_workers_timeout), float(check_s)
         self._address = address or os.environ.get(ADDRESS_ENV) or None
         if self._address:
             self._shape = None
@@ -216,12 +311,14 @@ class DaskRunner(AbstractRunner):
         return None  # Dask schedules; AbstractRunner's executor loop is not used
 
     @contextmanager
-    def _client(self) -> Iterator[Client]:
+    def _client(self, bootstrap: ProjectBootstrap) -> Iterator[Client]:
+        """A client of the given scheduler or of a new local cluster, its workers bootstrapped and thread-capped."""
         if self._address:
             self._logger.info("DaskRunner: connecting to the scheduler at %s", self._address)
             with Client(self._address) as client:
                 if self._task_threads:
                     client.register_plugin(ThreadLimits(self._task_threads))
+                client.register_plugin(bootstrap)
                 yield client
             return
         workers, threads = self._shape
@@ -236,6 +333,7 @@ class DaskRunner(AbstractRunner):
             Client(cluster) as client,
         ):
             client.register_plugin(ThreadLimits(task_threads))
+            client.register_plugin(bootstrap)
             yield client
 
     def _run(
@@ -249,7 +347,7 @@ class DaskRunner(AbstractRunner):
         memory = {name for name in pipeline.datasets() if _is_memory(catalog, name)}
         plugins = cloudpickle.dumps(list(hook_manager.list_name_plugin()) if hook_manager else [])
         tracking_uri = _tracking_uri()
-        with self._client() as client:
+        with self._client(ProjectBootstrap(kedro_project.PACKAGE_NAME, tracking_uri)) as client:
             stream = get_task_stream(client)
             try:
                 with stream:
@@ -303,7 +401,7 @@ class DaskRunner(AbstractRunner):
     ) -> None:
         done: set[Node] = set()
         free_memory_outputs = pipeline.outputs() & memory
-        for future in as_completed(list(futures.values())):
+        for future in self._completed(client, futures, node_of):
             node = node_of[future.key]
             if future.status != "finished":
                 node = _first_failure(node, futures, pipeline.node_dependencies)
@@ -325,6 +423,49 @@ class DaskRunner(AbstractRunner):
                     futures[upstream].release()  # Dask may forget its result now
             self._release_datasets(node, catalog, load_counts, pipeline)
 
+    def _completed(self, client: Client, futures: dict, node_of: dict) -> Iterator[Any]:
+        """The futures as they finish; every ``check_s`` without one, ask the scheduler whether the run can still end.
+
+        Never an endless wait: a task the scheduler has marked failed while this client still waits
+        for it (a lost or unreadable report) fails the run with the scheduler's text of the error, and
+        a scheduler without any worker for ``no_workers_timeout`` seconds ends it with a clear error.
+        Workers that stop answering are the scheduler's: it drops them after
+        ``distributed.scheduler.worker-ttl`` and re-runs their tasks (``allowed-failures``).
+        """
+        pending, no_workers_since = set(futures.values()), None
+        while pending:
+            try:
+                finished, pending = wait(pending, timeout=self._check_s, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                no_workers_since = self._check_progress(client, pending, node_of, no_workers_since)
+                continue
+            no_workers_since = None
+            yield from finished
+
+    def _check_progress(self, client: Client, pending: set, node_of: dict, no_workers_since: float | None) -> float | None:
+        """Raise where the scheduler says a pending task erred, or has had no worker too long; return since when none."""
+        states = client.run_on_scheduler(_scheduler_states, keys=[f.key for f in pending])
+        for future in pending:
+            state, exception_text, traceback_text = states.get(future.key, ("forgotten", None, None))
+            if state in ("erred", "forgotten") and not future.done():
+                wait([future], timeout=self._check_s)  # the report may be on its way
+                if not future.done():
+                    node = node_of[future.key]
+                    text = exception_text or f"the scheduler has the task as '{state}' but never told this client"
+                    cause = WorkerError(node.name, "error reported by the scheduler", text, traceback_text or "")
+                    raise NodeFailedError(node.name, _avatar_of(node), cause)
+        if client.scheduler_info(n_workers=-1).get("workers"):
+            return None
+        now = time.monotonic()
+        if no_workers_since is not None and now - no_workers_since > self._no_workers_timeout:
+            waiting = sorted(node_of[f.key].name for f in pending)
+            raise RuntimeError(
+                f"DaskRunner: the scheduler has had no worker for {now - no_workers_since:.0f} s "
+                f"(no_workers_timeout={self._no_workers_timeout:g}); {len(waiting)} nodes never ran, e.g. {waiting[:3]}: "
+                "start workers (dask worker <address>) or check why they died (their logs)"
+            )
+        return no_workers_since or now
+
     def _stop(self, client: Client, futures: dict, done: set) -> None:
         """Start nothing more, and wait for the nodes already running to finish their saves."""
         remaining = [f for n, f in futures.items() if n not in done and not f.done()]
@@ -335,6 +476,17 @@ class DaskRunner(AbstractRunner):
             if not sum(client.run(_executing, keys=keys).values()):
                 break
             time.sleep(0.2)
+
+
+def _scheduler_states(dask_scheduler: Any, keys: list[str]) -> dict[str, tuple[str, str | None, str | None]]:
+    """On the scheduler: each key's state, and the error text it holds for an erred one."""
+    out = {}
+    for key in keys:
+        task = dask_scheduler.tasks.get(key)
+        if task is not None:
+            blame = task.exception_blame or task
+            out[key] = (task.state, blame.exception_text, blame.traceback_text)
+    return out
 
 
 def _first_failure(node: Node, futures: dict, dependencies: dict) -> Node:
