@@ -1,12 +1,20 @@
-"""The segment pipeline on N avatars: sequential runner vs DaskRunner (2 workers x 1 thread, 1 worker x 2 threads).
+"""The segment pipeline on N avatars: the sequential runner against every documented DaskRunner shape.
 
     python benchmarks/scale.py                       # 6 demo heads at the demo's size (50k Gaussians)
-    python benchmarks/scale.py --avatars 3 --gaussians 20000 --epochs 10
+    python benchmarks/scale.py --avatars 2 --gaussians 20000 --epochs 10
 
-Builds a throwaway copy of this project in a temporary folder, synthesizes the demo heads once,
-then times ``kedro run --pipelines=segment`` with each runner in this process (the Dask workers are
-its children), and prints the wall times, the per-avatar cost and, last, the ratio of the Dask
-run (the runner's default shape on 2 cores: 2 workers x 1 thread) over the sequential one.
+Builds a throwaway copy of this project in a temporary folder, synthesizes the demo heads once, then
+times ``kedro run --pipelines=segment`` in this process (the Dask workers are its children) with
+the sequential runner, ``DaskRunner`` 2 workers x 1 thread, 1 worker x 2 threads, and 2 x 1 on an
+already running cluster passed by its address (a ``LocalCluster`` started here stands in for a
+remote one; its start is not timed). Every Dask run must give the sequential run's labels.
+
+For each Dask run it says where the time went, against the sequential run: the start (session,
+cluster processes importing torch, the project bootstrap, until the first task starts), the busy
+seconds per step (a step's 1-thread time on a worker against its 2-thread time in one process),
+transfers between workers, and the idle slot-seconds (a worker thread with nothing to run: the tail
+when one worker finishes first). The last line is ``dask_over_sequential: <ratio>``, the runner's
+default local shape (2 x 1 on 2 cores) over the sequential run.
 """
 
 from __future__ import annotations
@@ -16,12 +24,18 @@ import os
 import shutil
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 import mlflow
+import pandas as pd
 import yaml
+from distributed import LocalCluster
+from kedro.framework.hooks import hook_impl
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
+from kedro.io.core import Version
+from kedro_datasets.pandas import ParquetDataset
 
 from faceparts_pipeline.runners import DaskRunner
 from faceparts_pipeline.runners.dask_runner import available_cores
@@ -50,15 +64,73 @@ def make_project(folder: Path, avatars: int, gaussians: int | None, epochs: int 
     return root
 
 
-def run(root: Path, pipeline: str, runner: DaskRunner | None = None) -> float:
-    """Wall seconds of one ``kedro run --pipelines=<pipeline>`` (session, MLflow run and all)."""
+class StepTimes:
+    """Seconds per step (node name without its avatar) of a sequential run: from one node's start to the next's."""
+
+    def __init__(self) -> None:
+        self.marks: list[tuple[float, str | None]] = []
+
+    @hook_impl
+    def before_node_run(self, node) -> None:
+        self.marks.append((time.perf_counter(), node.name))
+
+    @hook_impl
+    def after_pipeline_run(self) -> None:
+        self.marks.append((time.perf_counter(), None))
+
+    def per_step(self) -> Counter:
+        out: Counter = Counter()
+        for (start, name), (end, _) in zip(self.marks, self.marks[1:], strict=False):
+            out[_step(name)] += end - start
+        return out
+
+
+def _step(name: str) -> str:
+    return name.split("@", maxsplit=1)[0].rsplit(".", 1)[-1].split("-", 1)[0]
+
+
+def run(root: Path, pipeline: str, runner: DaskRunner | None = None, hooks: tuple = ()) -> tuple[float, float]:
+    """Wall seconds of one ``kedro run --pipelines=<pipeline>`` (session, MLflow run and all), and when it started."""
     while mlflow.active_run() is not None:
         mlflow.end_run()
     bootstrap_project(root)
     start = time.perf_counter()
     with KedroSession.create(project_path=root) as session:
+        for hook in hooks:
+            session._hook_manager.register(hook)  # noqa: SLF001 - a timing hook for this benchmark only
         session.run(pipeline_names=[pipeline], runner=runner)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.time() - (time.perf_counter() - start)
+
+
+def labels(root: Path, avatars: list[str]) -> dict[str, pd.DataFrame]:
+    """Each avatar's latest clusters table (the labels of the last run)."""
+    out = root / "data" / "07_model_output"
+    return {a: ParquetDataset(filepath=str(out / a / "clusters.parquet"), version=Version(None, None)).load() for a in avatars}
+
+
+def breakdown(runner: DaskRunner, wall: float, started: float, slots: int, sequential: Counter) -> list[str]:
+    """Where a Dask run's wall time went, from the task stream Dask recorded."""
+    busy: Counter = Counter()
+    moved = 0.0
+    first = last = None
+    for task in runner.task_stream:
+        for part in task["startstops"]:
+            first = part["start"] if first is None else min(first, part["start"])
+            last = part["stop"] if last is None else max(last, part["stop"])
+            if part["action"] == "compute":
+                busy[_step(task["key"])] += part["stop"] - part["start"]
+            else:
+                moved += part["stop"] - part["start"]
+    span = (last or 0.0) - (first or 0.0)
+    lines = [
+        f"    start (session, cluster, bootstrap) until the first task: {(first or started) - started:.1f} s; "
+        f"tasks {span:.1f} s; after the last task: {wall - ((first or started) - started) - span:.1f} s",
+        f"    busy {sum(busy.values()):.1f} slot-s (sequential steps {sum(sequential.values()):.1f} s), "
+        f"transfers {moved:.1f} s, idle {slots * span - sum(busy.values()):.1f} slot-s of {slots} x {span:.1f}",
+    ]
+    for step, seconds in sorted(busy.items(), key=lambda kv: -kv[1]):
+        lines.append(f"      {step:<20} {seconds:7.1f} slot-s (sequential {sequential.get(step, 0.0):6.1f} s)")
+    return lines
 
 
 def main() -> None:
@@ -68,21 +140,49 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=None, help="training epochs (default: the conf's)")
     args = parser.parse_args()
     os.environ.setdefault("KEDRO_DISABLE_TELEMETRY", "true")
+    report: list[str] = []
+
+    def say(line: str) -> None:  # printed at once, and again together at the end (Kedro's logs go between)
+        report.append(line)
+        print(line, flush=True)
+
+    load = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="faceparts_scale_") as tmp:
         root = make_project(Path(tmp), args.avatars, args.gaussians, args.epochs)
+        avatars = [f"demo_{i:02d}" for i in range(args.avatars)]
         os.chdir(root)
-        print(f"{args.avatars} demo heads, {args.gaussians or 'demo default'} Gaussians each; {available_cores()} cores")
-        print(f"synthesize: {run(root, 'synthesize'):.1f} s")
-        sequential = run(root, "segment")
-        print(f"segment, SequentialRunner: {sequential:.1f} s ({sequential / args.avatars:.1f} s per avatar)")
+        say(f"{args.avatars} demo heads, {args.gaussians or 'demo default'} Gaussians each; {available_cores()} cores")
+        say(f"load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+        say(f"synthesize: {run(root, 'synthesize')[0]:.1f} s")
+        steps = StepTimes()
+        sequential, _ = run(root, "segment", hooks=(steps,))
+        expected = labels(root, avatars)
+        say(f"segment, SequentialRunner: {sequential:.1f} s ({sequential / args.avatars:.1f} s per avatar)")
         times = {}
-        for workers, threads in ((2, 1), (1, 2)):
-            shape = f"{workers} workers x {threads} threads"
-            times[shape] = run(root, "segment", DaskRunner(n_workers=workers, threads_per_worker=threads))
-            print(f"segment, DaskRunner {shape}: {times[shape]:.1f} s ({times[shape] / args.avatars:.1f} s per avatar)")
+        shapes = [("2 workers x 1 thread", 2, 1, False), ("1 worker x 2 threads", 1, 2, False)]
+        shapes.append(("2 x 1, external scheduler address", 2, 1, True))
+        for shape, workers, threads, external in shapes:
+            if external:
+                with LocalCluster(n_workers=workers, threads_per_worker=threads, processes=True) as cluster:
+                    runner = DaskRunner(address=cluster.scheduler_address, task_threads=1)
+                    wall, started = run(root, "segment", runner)
+            else:
+                runner = DaskRunner(n_workers=workers, threads_per_worker=threads)
+                wall, started = run(root, "segment", runner)
+            times[shape] = wall
+            same = all(labels(root, avatars)[a].equals(expected[a]) for a in avatars)
+            say(f"segment, DaskRunner {shape}: {wall:.1f} s ({wall / args.avatars:.1f} s per avatar); "
+                f"labels {'equal to' if same else 'DIFFERENT FROM'} the sequential run's")  # fmt: skip
+            for line in breakdown(runner, wall, started, workers * threads, steps.per_step()):
+                say(line)
+            if not same:
+                raise SystemExit(f"DaskRunner {shape} gave other labels than the sequential runner")
         for shape, seconds in times.items():
-            print(f"dask_over_sequential ({shape}): {seconds / sequential:.2f}")
-        print(f"dask_over_sequential: {times['2 workers x 1 threads'] / sequential:.2f}")
+            say(f"dask_over_sequential ({shape}): {seconds / sequential:.2f}")
+        load = os.getloadavg()
+        say(f"load average after: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+        say(f"dask_over_sequential: {times['2 workers x 1 thread'] / sequential:.2f}")
+    print("\n".join(["", "=== benchmarks/scale.py ===", *report]))
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ from kedro.pipeline import node, pipeline
 from kedro_datasets.pandas import ParquetDataset
 
 from faceparts_pipeline.runners import DaskRunner, NodeFailedError
-from faceparts_pipeline.runners.dask_runner import WorkerError, cluster_shape
+from faceparts_pipeline.runners.dask_runner import WorkerError, cluster_shape, node_name_of
 from tests.pipelines.conftest import PROJECT_ROOT, TINY, TINY_SEGMENT, TINY_SWEEP, _merge, latest_run, tracking_client
 
 AVATARS = ["tiny_00", "tiny_01", "tiny_02"]
@@ -181,14 +181,14 @@ def test_swap_and_evaluate_run_per_target_tasks_and_give_the_sequential_table1(t
     shutil.copytree(tiny_project.root / "data", shared, ignore=shutil.ignore_patterns("swaps"))  # no swap results yet
     runner = DaskRunner(n_workers=2, threads_per_worker=1)
     tiny_project.run("swap", runner=runner, swap=SWAP, data_root=str(shared))
-    swap_keys = {t["key"].split("@")[0] for t in runner.task_stream}
+    swap_keys = {node_name_of(t["key"]) for t in runner.task_stream}
     assert {f"swap.{a}.transfer_onto" for a in AVATARS} <= swap_keys  # one task per target
     dask_checks, sequential_checks = _checks(shared), _checks(tiny_project.root / "data")
     assert set(dask_checks) == {"tiny_00__beard__tiny_01", "tiny_00__beard__tiny_02"}
     assert dask_checks == {name: sequential_checks[name] for name in dask_checks}  # written by the workers, under the root
     runner = DaskRunner(n_workers=2, threads_per_worker=1)
     tiny_project.run("evaluate", runner=runner, evaluate=EVALUATE)
-    keys = {t["key"].split("@")[0] for t in runner.task_stream}
+    keys = {node_name_of(t["key"]) for t in runner.task_stream}
     assert {f"evaluate.{a}.{n}" for a in AVATARS for n in ("render_evaluation", "read_faces")} <= keys  # one unit per target
     assert "gather_readings" in keys and "report_table1" in keys
     pd.testing.assert_frame_equal(tiny_project.table1(), sequential)

@@ -27,6 +27,7 @@ oversubscribe either; ``DASK_SCHEDULER_ADDRESS`` (or ``address``) connects to an
 
 from __future__ import annotations
 
+import importlib
 import logging
 import os
 import threading
@@ -34,7 +35,7 @@ import time
 import traceback
 from collections import Counter
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from itertools import chain
 from pathlib import Path
@@ -154,6 +155,22 @@ def _avatar_of(node: Node) -> str | None:
     return node.namespace.rsplit(".", 1)[-1] if node.namespace else None
 
 
+def task_key(node: Node, run: str) -> str:
+    """``<step>-<node name>@<run>``: Dask groups tasks (and learns their durations) by the part before the first ``-``.
+
+    One prefix per step (``train_disentangler``), shared by every avatar, lets the scheduler learn how
+    long a step takes from its first task and place the others where they start soonest; a prefix
+    per node left every task at Dask's 0.5 s guess, so long trainings queued behind each other on one
+    worker while the other idled.
+    """
+    return f"{node.name.rsplit('.', 1)[-1]}-{node.name}@{run}"
+
+
+def node_name_of(key: str) -> str:
+    """The node name in a :func:`task_key`."""
+    return key.split("@", 1)[0].split("-", 1)[1]
+
+
 def _is_memory(catalog: Any, name: str) -> bool:
     return isinstance(catalog.get(name, fallback_to_runtime_pattern=True), MemoryDataset) and not name.startswith("params:")
 
@@ -168,17 +185,19 @@ def bootstrap_worker(package_name: str | None, tracking_uri: str | None) -> None
     All of them are process-global, and Kedro's project settings are not safe to configure from two
     threads at once: a worker with several threads runs this under a lock, once (the plugin at worker
     start-up, or the first task of a process that has not got it yet). Kedro's ``configure_project``
-    applies the project's logging configuration itself.
+    applies the project's logging configuration itself. The pipeline modules (torch, numba, the
+    renderer, trimesh ...) are imported here too, so that no first task pays for them.
     """
     with _BOOTSTRAP_LOCK:
         key = package_name or ""
-        if key in _BOOTSTRAPPED and _BOOTSTRAPPED[key] == tracking_uri:
+        if key in _BOOTSTRAPPED and (tracking_uri is None or _BOOTSTRAPPED[key] == tracking_uri):
             return
         if package_name and key not in _BOOTSTRAPPED:
             kedro_project.configure_project(package_name)
+            importlib.import_module(f"{package_name}.pipeline_registry")  # the nodes' modules; builds no pipeline
         if tracking_uri:
             mlflow.set_tracking_uri(tracking_uri)
-        _BOOTSTRAPPED[key] = tracking_uri
+        _BOOTSTRAPPED[key] = tracking_uri or _BOOTSTRAPPED.get(key)
 
 
 class ProjectBootstrap(WorkerPlugin):
@@ -266,8 +285,14 @@ def _run_node(  # noqa: PLR0913
     _replace_lost_attempt(node, catalog)
     task = Task(node=node, catalog=catalog, hook_manager=hook_manager, is_async=is_async, run_id=run_id)
     with ThreadPoolExecutor(1, thread_name_prefix="kedro-node") as thread:  # a clean MLflow run stack per node
-        thread.submit(task.execute).result()
+        thread.submit(_in_node_thread, task).result()
     return {name: catalog.load(name) for name in memory_outputs}
+
+
+def _in_node_thread(task: Task) -> None:
+    """Run the node with as many numba threads as torch has (numba's count is per thread; torch's, set once, per process)."""
+    numba.set_num_threads(max(1, min(torch.get_num_threads(), numba.config.NUMBA_NUM_THREADS)))
+    task.execute()
 
 
 def _executing(dask_worker: Any, keys: set[str]) -> int:
@@ -305,6 +330,9 @@ class DaskRunner(AbstractRunner):
         else:
             self._shape = cluster_shape(available_cores(), n_workers, threads_per_worker)
         self._task_threads = int(task_threads) if task_threads is not None else None
+        self._starting: Future | None = None
+        if self._shape is not None:  # start the local cluster now, while Kedro prepares the run (catalog, hooks)
+            self._starting = ThreadPoolExecutor(1, thread_name_prefix="dask-start").submit(self._start_local_cluster)
         self.task_stream: list[dict[str, Any]] = []  # the last run's tasks as Dask recorded them (key, worker, ...)
 
     def _get_executor(self, max_workers: int) -> None:
@@ -321,6 +349,16 @@ class DaskRunner(AbstractRunner):
                 client.register_plugin(bootstrap)
                 yield client
             return
+        if self._starting is None:  # a second run of this runner
+            self._starting = ThreadPoolExecutor(1, thread_name_prefix="dask-start").submit(self._start_local_cluster)
+        cluster, client = self._starting.result()
+        self._starting = None
+        with cluster, client:
+            client.register_plugin(bootstrap)
+            yield client
+
+    def _start_local_cluster(self) -> tuple[LocalCluster, Client]:
+        """A local cluster of the runner's shape, its workers' threads capped and the project bootstrapped."""
         workers, threads = self._shape
         task_threads = self._task_threads or max(1, available_cores() // (workers * threads))
         env = dict.fromkeys(THREAD_ENV, str(task_threads))
@@ -328,13 +366,15 @@ class DaskRunner(AbstractRunner):
             "DaskRunner: local cluster of %d worker processes x %d threads, %d torch/numba threads per task",
             workers, threads, task_threads,
         )  # fmt: skip
-        with (
-            LocalCluster(n_workers=workers, threads_per_worker=threads, processes=True, env=env) as cluster,
-            Client(cluster) as client,
-        ):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=threads, processes=True, env=env)
+        try:
+            client = Client(cluster)
             client.register_plugin(ThreadLimits(task_threads))
-            client.register_plugin(bootstrap)
-            yield client
+            client.register_plugin(ProjectBootstrap(kedro_project.PACKAGE_NAME, None))  # the tracking URI comes later
+        except BaseException:
+            cluster.close()
+            raise
+        return cluster, client
 
     def _run(
         self,
@@ -381,7 +421,7 @@ class DaskRunner(AbstractRunner):
                 node, sub_catalog, plugins, tracking_uri, kedro_project.PACKAGE_NAME, self._is_async, run_id,
                 [o for o in node.outputs if o in memory],
                 *(futures[d] for d in dependencies[node]),
-                key=f"{node.name}@{run_id or id(pipeline)}",  # the node first: what the dashboard groups by
+                key=task_key(node, run_id or str(id(pipeline))),
                 pure=False,
             )  # fmt: skip
             futures[node], node_of[future.key] = future, node
