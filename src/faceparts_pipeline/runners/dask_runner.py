@@ -14,11 +14,16 @@ futures) brought to Kedro 1.7's runner API:
   copied to the worker and called there around the node, in a fresh thread so MLflow's per-thread
   run stack starts clean: node parameters, metrics and artifacts land in the run that
   ``before_pipeline_run`` opened, as with the sequential runner.
+* Process-global state (Kedro's project settings and logging, MLflow's tracking URI, torch's thread
+  count) is set once per worker process, by a worker plugin at start-up and under a lock, never by
+  concurrent task threads (:func:`bootstrap_worker`).
 * Faults: a node that raises stops the run (nothing new starts, running nodes finish) with
-  :class:`NodeFailedError` naming the node, its avatar (namespace) and the cause. A worker process
-  that dies mid-task is Dask's business: the scheduler re-runs the task on another worker
-  (``distributed.scheduler.allowed-failures``), and a re-run replaces the lost attempt's
-  half-saved versioned outputs of this run's version.
+  :class:`NodeFailedError` naming the node, its avatar (namespace) and the cause; an error that
+  cannot be pickled travels as a :class:`WorkerError` with its formatted traceback (Dask's client
+  would otherwise never hear of it). A worker process that dies mid-task is Dask's business: the
+  scheduler re-runs the task on another worker (``distributed.scheduler.allowed-failures``), and a
+  re-run replaces the lost attempt's half-saved versioned outputs of this run's version. While
+  nothing finishes the runner asks the scheduler, so no run waits forever on a lost report.
 
 Without an address a ``distributed.LocalCluster`` of worker processes is started, sized so that
 workers x threads <= cores, with torch / numba / OpenMP threads per task set so the product does not
