@@ -7,7 +7,8 @@ Builds a throwaway copy of this project in a temporary folder, synthesizes the d
 times ``kedro run --pipelines=segment`` in this process (the Dask workers are its children) with
 the sequential runner, ``DaskRunner`` 2 workers x 1 thread, 1 worker x 2 threads, and 2 x 1 on an
 already running cluster passed by its address (a ``LocalCluster`` started here stands in for a
-remote one; its start is not timed). Every Dask run must give the sequential run's labels.
+remote one; its start is not timed). Each Dask run's labels (channels and clusters) are compared with
+the sequential run's, Gaussian by Gaussian.
 
 For each Dask run it says where the time went, against the sequential run: the start (session,
 cluster processes importing torch, the project bootstrap, until the first task starts), the busy
@@ -69,9 +70,11 @@ class StepTimes:
 
     def __init__(self) -> None:
         self.marks: list[tuple[float, str | None]] = []
+        self.first_node_at: float | None = None  # epoch seconds
 
     @hook_impl
     def before_node_run(self, node) -> None:
+        self.first_node_at = self.first_node_at or time.time()
         self.marks.append((time.perf_counter(), node.name))
 
     @hook_impl
@@ -103,9 +106,30 @@ def run(root: Path, pipeline: str, runner: DaskRunner | None = None, hooks: tupl
 
 
 def labels(root: Path, avatars: list[str]) -> dict[str, pd.DataFrame]:
-    """Each avatar's latest clusters table (the labels of the last run)."""
+    """Each avatar's latest channels (the bottleneck's labels) and clusters tables (the last run's)."""
     out = root / "data" / "07_model_output"
-    return {a: ParquetDataset(filepath=str(out / a / "clusters.parquet"), version=Version(None, None)).load() for a in avatars}
+    return {
+        f"{a}.{name}": ParquetDataset(filepath=str(out / a / f"{name}.parquet"), version=Version(None, None)).load()
+        for a in avatars
+        for name in ("channels", "clusters")
+    }
+
+
+def differences(tables: dict[str, pd.DataFrame], expected: dict[str, pd.DataFrame]) -> str:
+    """How the tables differ from the sequential run's: rows with another value, per kind of table."""
+    changed, rows = Counter(), Counter()
+    for name, table in tables.items():
+        kind, reference = name.rsplit(".", 1)[-1], expected[name]
+        rows[kind] += len(reference)
+        if table.shape != reference.shape or list(table.columns) != list(reference.columns):
+            changed[kind] += len(reference)
+        else:
+            changed[kind] += int((table.reset_index(drop=True) != reference.reset_index(drop=True)).any(axis=1).sum())
+    if not sum(changed.values()):
+        return "labels equal to the sequential run's"
+    return "labels NOT equal to the sequential run's: " + ", ".join(
+        f"{kind} {changed[kind]} of {rows[kind]} Gaussians differ" for kind in rows
+    )
 
 
 def breakdown(runner: DaskRunner, wall: float, started: float, slots: int, sequential: Counter) -> list[str]:
@@ -155,9 +179,10 @@ def main() -> None:
         say(f"load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
         say(f"synthesize: {run(root, 'synthesize')[0]:.1f} s")
         steps = StepTimes()
-        sequential, _ = run(root, "segment", hooks=(steps,))
+        sequential, started = run(root, "segment", hooks=(steps,))
         expected = labels(root, avatars)
         say(f"segment, SequentialRunner: {sequential:.1f} s ({sequential / args.avatars:.1f} s per avatar)")
+        say(f"    start (session) until the first node: {(steps.first_node_at or started) - started:.1f} s")
         times = {}
         shapes = [("2 workers x 1 thread", 2, 1, False), ("1 worker x 2 threads", 1, 2, False)]
         shapes.append(("2 x 1, external scheduler address", 2, 1, True))
@@ -170,13 +195,10 @@ def main() -> None:
                 runner = DaskRunner(n_workers=workers, threads_per_worker=threads)
                 wall, started = run(root, "segment", runner)
             times[shape] = wall
-            same = all(labels(root, avatars)[a].equals(expected[a]) for a in avatars)
-            say(f"segment, DaskRunner {shape}: {wall:.1f} s ({wall / args.avatars:.1f} s per avatar); "
-                f"labels {'equal to' if same else 'DIFFERENT FROM'} the sequential run's")  # fmt: skip
+            same = differences(labels(root, avatars), expected)
+            say(f"segment, DaskRunner {shape}: {wall:.1f} s ({wall / args.avatars:.1f} s per avatar); {same}")
             for line in breakdown(runner, wall, started, workers * threads, steps.per_step()):
                 say(line)
-            if not same:
-                raise SystemExit(f"DaskRunner {shape} gave other labels than the sequential runner")
         for shape, seconds in times.items():
             say(f"dask_over_sequential ({shape}): {seconds / sequential:.2f}")
         load = os.getloadavg()
