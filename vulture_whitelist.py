@@ -37,6 +37,7 @@ _.fov
 _.icon
 
 # used by tests/ and benchmarks/ only
+_.node_name_of  # runners/dask_runner.py: tests/runners/dask_cases.py reads the node of each task key with it
 _.variant_ids  # pipelines/testbed/pipeline.py: tests/testbed/test_catalogue.py checks conf/testbed's avatar list with it
 _.chromium_page  # viewer/browser.py: the browser test and benchmarks/viewer.py drive the viewer with it
 _.open_viewer  # the same
