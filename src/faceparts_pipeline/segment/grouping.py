@@ -188,6 +188,8 @@ def group_segments(
             settings,
             colours,
             opacity,
+            elongation=elongation if growing else None,
+            min_elongation=float(semantic.get("min_elongation", 2.0)),
         )
         if settings.hair and (np.asarray(regions).astype(str) == "scalp").any():
             named["hair"] = hair_segment_of(channel, cluster, regions)

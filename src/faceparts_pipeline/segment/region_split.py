@@ -86,6 +86,8 @@ def split_parts(
     colours: np.ndarray | None = None,
     opacity: np.ndarray | None = None,
     exclude: np.ndarray | None = None,
+    elongation: np.ndarray | None = None,
+    min_elongation: float = 2.0,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[int, int]]]:
     """New ``(channel, cluster)`` per Gaussian and the ``(channel, cluster)`` of each part made: each split part's
     region becomes one segment of its own.
@@ -95,7 +97,8 @@ def split_parts(
     dropped noise stays dropped. Given ``colours`` (RGB per Gaussian), strand parts keep only Gaussians
     darker than the skin (``settings.strand_darker``): a chin's skin in a non-skin channel stays skin. Given
     ``opacity`` (0..1 per Gaussian), they keep only those at least ``settings.strand_min_opacity`` opaque.
-    ``exclude`` marks Gaussians no region part takes (those a hair part grew into).
+    ``exclude`` marks Gaussians no region part takes. Given ``elongation`` (longest / second axis per Gaussian), a
+    strand splat (>= ``min_elongation``) may come from the skin's channel too: drawn hair is hair whatever its channel.
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
@@ -110,8 +113,8 @@ def split_parts(
         take = (parts == part) & (clusters != NOISE)
         if exclude is not None:
             take &= ~exclude
-        if part in strand_parts and skin is not None:
-            take &= channels != skin
+        if part in strand_parts and skin is not None:  # not the skin's channel, unless drawn as a strand
+            take &= (channels != skin) if elongation is None else (channels != skin) | (elongation >= min_elongation)
         if part in strand_parts and dark is not None:
             take &= dark
         if part in strand_parts and opacity is not None and settings.strand_min_opacity > 0 and len(opacity) == len(parts):
