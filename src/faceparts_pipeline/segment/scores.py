@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.metrics import adjusted_rand_score
 
+from faceparts_pipeline.segment.hair_parts import HAIR_PARTS
+
 
 def segment_ids(channels: np.ndarray, clusters: np.ndarray) -> np.ndarray:
     """One integer per (channel, cluster); noise (cluster -1) is -1."""
@@ -32,9 +34,6 @@ def best_iou(segments: np.ndarray, truth: np.ndarray) -> dict[str, float]:
         union = in_part.sum() + np.array([seg_sizes[i] for i in ids]) - inter
         scores[str(part)] = float((inter / union).max())
     return scores
-
-
-HAIR_PARTS = ("hair", "beard", "mustache", "left_eyebrow", "right_eyebrow")
 
 
 def named_iou(names: np.ndarray, truth: np.ndarray) -> dict[str, float]:
