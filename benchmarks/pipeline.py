@@ -193,15 +193,6 @@ def _composite_exp_everywhere(offsets, ids, xy, conic, radius, rgb, opacity, wid
     return out
 
 
-def _training_seconds(xyz: np.ndarray, targets: np.ndarray, flush: bool) -> float:
-    """Seconds of the conf's training (stop rule included), denormals flushed or not (they appear only once
-    the bottleneck is confident, late in the schedule, so the whole run is timed)."""
-    segment = _params("segment")
-    config = TrainingConfig(**{**segment["training"], "flush_denormals": flush})
-    result = train_disentangler(xyz, targets, DisentanglerConfig.from_dict(segment["model"]), config, progress=False)
-    return sum(result.epoch_seconds)
-
-
 def _no_grad(func, *args):
     def call():
         with torch.no_grad():
@@ -211,8 +202,9 @@ def _no_grad(func, *args):
 
 
 def lever_ratios(rounds: int = 5) -> None:
-    """In one process, alternating: the old and new PLY decoding, the torch and numba projections, the
-    compositor with and without its exp cut-off, and training with and without flushed denormals."""
+    """In one process, alternating: the old and new PLY decoding, the torch and numba projections, and the
+    compositor with and without its exp cut-off (training's denormals are flushed in every thread since
+    they also changed labels between thread counts: segment.train.flush_denormals)."""
     avatar = synthesize_avatar("bench_00", 0, num_gaussians=SEGMENT_GAUSSIANS, num_timesteps=2, seed=42)
     data = write_gaussian_ply(avatar.gaussians)
     splats = avatar_splats(avatar.gaussians, avatar.rig, 0)
@@ -223,22 +215,16 @@ def lever_ratios(rounds: int = 5) -> None:
     binned = (offsets, ids, screen.xy, screen.conic, screen.radius, screen.rgb, screen.opacity)
     frame = (camera.width, camera.height, TILE, np.zeros(3, dtype=np.float32))
     _composite_exp_everywhere(*binned, *frame), composite(*binned, *frame)  # compiled before timing
-    world = globalize_avatar(avatar.gaussians, avatar.rig, _params("segment"))
-    features = build_features(world)
-    xyz = features[nodes.INPUT_COLUMNS].to_numpy(np.float32)
-    targets = features[nodes.FEATURE_NAMES].to_numpy(np.float32)
     pairs = {
         "PLY decode: plyfile per element / zero-copy view": (
             lambda: PlyData.read(io.BytesIO(data)), lambda: read_ply(data, "bench.ply")),
         "projection 512 px: torch / numba": (_no_grad(project, splats, camera), lambda: project_cpu(splats, camera)),
         "compositing 512 px: exp everywhere / cut-off": (
             lambda: _composite_exp_everywhere(*binned, *frame), lambda: composite(*binned, *frame)),
-        "training (100k): denormals kept / flushed": (
-            lambda: _training_seconds(xyz, targets, False), lambda: _training_seconds(xyz, targets, True)),
     }  # fmt: skip
     for name, (old, new) in pairs.items():
         ratios, olds, news = [], [], []
-        for _ in range(rounds if "PLY" not in name and "training" not in name else 1):  # seconds a round
+        for _ in range(rounds if "PLY" not in name else 1):  # seconds a round
             start = time.perf_counter()
             old()
             middle = time.perf_counter()

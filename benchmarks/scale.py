@@ -124,7 +124,9 @@ def differences(tables: dict[str, pd.DataFrame], expected: dict[str, pd.DataFram
         if table.shape != reference.shape or list(table.columns) != list(reference.columns):
             changed[kind] += len(reference)
         else:
-            changed[kind] += int((table.reset_index(drop=True) != reference.reset_index(drop=True)).any(axis=1).sum())
+            got, want = table.reset_index(drop=True), reference.reset_index(drop=True)
+            differ = (got != want) & ~(got.isna() & want.isna())  # NaN (a channel's unused eps) equals NaN here
+            changed[kind] += int(differ.any(axis=1).sum())
     if not sum(changed.values()):
         return "labels equal to the sequential run's"
     return "labels NOT equal to the sequential run's: " + ", ".join(

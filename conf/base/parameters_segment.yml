@@ -32,7 +32,6 @@ segment:
     stop_min_delta: 0.01
     min_epochs: 10
     cpu_bf16: false         # true: MLPs in bf16 autocast on the CPU (tables, loss, Adam stay float32; CUDA unchanged)
-    flush_denormals: true   # CPU: denormals flushed to zero while training (late epochs were 4x slower; same labels)
   dbscan:                   # group clustering inside each channel (the block keeps the paper's name)
     # DEPARTURE from the paper (which runs DBSCAN): "surface" = connected components over the mesh:
     # Gaussians of a channel are neighbours when their bound triangles are at most `surface_rings`

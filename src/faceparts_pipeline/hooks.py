@@ -1,4 +1,4 @@
-"""Project hooks: flat MLflow parameters for segment runs, child runs for sweep cells.
+"""Project hooks: denormals flushed in every thread, flat MLflow parameters for segment runs, child runs for sweep cells.
 
 kedro-mlflow logs every parameter under its dotted path (``segment.model.k``); sweeps and the
 MLflow UI's compare view want the short names the paper uses (``k``, ``eps``, ``min_samples``,
@@ -13,6 +13,7 @@ import mlflow
 from kedro.framework.hooks import hook_impl
 
 from faceparts_pipeline.project_config import configured_avatar_ids, load_parameters, run_env
+from faceparts_pipeline.segment.train import flush_denormals
 
 
 def flat_segment_params(segment: dict[str, Any]) -> dict[str, Any]:
@@ -24,6 +25,15 @@ def flat_segment_params(segment: dict[str, Any]) -> dict[str, Any]:
     flat.update({("training_seed" if k == "seed" else k): v for k, v in segment.get("training", {}).items()})
     flat.update(segment.get("dbscan", {}))
     return flat
+
+
+class DenormalsHook:
+    """Flush denormal floats in every thread of the run: set when the session starts, before torch's and
+    numba's thread pools exist, so that all their threads inherit it (:func:`flush_denormals` says why)."""
+
+    @hook_impl
+    def after_context_created(self, context: Any) -> None:
+        flush_denormals()
 
 
 class FlatMlflowParamsHook:

@@ -11,6 +11,6 @@ CONFIG_LOADER_ARGS = {
     "custom_resolvers": {"oc.env": oc.env},  # globals.yml: data_root from FACEPARTS_DATA_ROOT
 }
 
-from faceparts_pipeline.hooks import AvatarEnvHook, FlatMlflowParamsHook, SweepRunsHook  # noqa: E402
+from faceparts_pipeline.hooks import AvatarEnvHook, DenormalsHook, FlatMlflowParamsHook, SweepRunsHook  # noqa: E402
 
-HOOKS = (FlatMlflowParamsHook(), SweepRunsHook(), AvatarEnvHook())
+HOOKS = (DenormalsHook(), FlatMlflowParamsHook(), SweepRunsHook(), AvatarEnvHook())

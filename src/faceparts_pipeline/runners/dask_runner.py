@@ -61,6 +61,8 @@ from kedro.io import DataCatalog, MemoryDataset
 from kedro.runner import AbstractRunner
 from kedro.runner.task import Task
 
+from faceparts_pipeline.segment.train import flush_denormals
+
 if TYPE_CHECKING:
     from kedro.pipeline import Pipeline
     from kedro.pipeline.node import Node
@@ -147,7 +149,9 @@ class ThreadLimits(WorkerPlugin):
 
 
 def apply_thread_limits(threads: int) -> None:
-    """torch / numba / OpenMP threads of this process (numba cannot go above its launch-time pool)."""
+    """torch / numba / OpenMP threads of this process (numba cannot go above its launch-time pool), and denormals
+    flushed in every thread the process starts from now on (before its pools exist: see ``flush_denormals``)."""
+    flush_denormals()
     for key in THREAD_ENV:
         os.environ[key] = str(threads)
     torch.set_num_threads(threads)
@@ -193,6 +197,7 @@ def bootstrap_worker(package_name: str | None, tracking_uri: str | None) -> None
     applies the project's logging configuration itself. The pipeline modules (torch, numba, the
     renderer, trimesh ...) are imported here too, so that no first task pays for them.
     """
+    flush_denormals()  # before the process's thread pools start, so that all their threads inherit it
     with _BOOTSTRAP_LOCK:
         key = package_name or ""
         if key in _BOOTSTRAPPED and (tracking_uri is None or _BOOTSTRAPPED[key] == tracking_uri):

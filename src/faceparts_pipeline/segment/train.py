@@ -4,8 +4,9 @@ Training stops once the loss has settled in the hard phase (:meth:`TrainingConfi
 than always running ``epochs``, which stays the most it runs and the length of the tau schedule.
 ``cpu_bf16`` runs the MLPs in bf16 autocast on the CPU (tables, loss and optimiser stay float32; off
 by default: it moves real-head scores by up to 0.04 either way); CUDA runs as before.
-On the CPU, training runs with denormal floats flushed to zero: as tau falls, the Gumbel-Softmax's
-tiny probabilities turn the backward's matmuls denormal and an epoch slowed from 0.9 s to 4 s (100k).
+Denormal floats are flushed to zero in every thread (:func:`flush_denormals`): as tau falls, the
+Gumbel-Softmax's tiny probabilities turn the backward's matmuls denormal and an epoch slowed from 0.9 s
+to 4 s (100k); and a thread that kept them computed its share of a batch otherwise than one that did not.
 """
 
 from __future__ import annotations
@@ -13,8 +14,6 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -49,7 +48,6 @@ class TrainingConfig:
     stop_min_delta: float = 0.01
     min_epochs: int = 10
     cpu_bf16: bool = False  # MLP matmuls in bf16 autocast on the CPU (labels then differ slightly: see README)
-    flush_denormals: bool = True  # CPU: denormal floats flushed to zero while training (see the module docstring)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -94,19 +92,19 @@ def _optimizer(model: Disentangler, config: TrainingConfig) -> torch.optim.Optim
         return torch.optim.Adam(groups, eps=1e-15)
 
 
-@contextmanager
-def flushed_denormals() -> Iterator[None]:
-    """Flush denormal floats to zero on the CPU for the block, then turn it off again.
+def flush_denormals() -> bool:
+    """Flush denormal floats to zero (and read them as zero) in this thread and every thread it starts from now on.
 
-    torch has no getter for the flag, so the block restores the default (off); values below 1e-38
-    become 0, which a softmax probability that small never needed.
+    The flag is per thread, and a new thread inherits its starter's (POSIX: the floating-point environment
+    is inherited), so it is set once per process before torch's and numba's thread pools start: by the
+    Kedro session's start (:class:`~faceparts_pipeline.hooks.DenormalsHook`), a Dask worker's start and
+    each training. Set only around the training, a pool thread started earlier kept denormals: its share
+    of each batch was computed otherwise (a 2-thread training gave 133 of 50k
+    Gaussians other labels than a 1-thread one, and took 272 s against 194 s flushed in both threads, on a
+    loaded 2-core machine). Values below 1.2e-38 become 0. False where the CPU has no
+    such flag.
     """
-    supported = torch.set_flush_denormal(True)
-    try:
-        yield
-    finally:
-        if supported:
-            torch.set_flush_denormal(False)
+    return bool(torch.set_flush_denormal(True))
 
 
 def train_disentangler(
@@ -135,47 +133,47 @@ def train_disentangler(
     bf16 = config.cpu_bf16 and device.type == "cpu"
     losses, mses, seconds = [], [], []
     stopped = False
-    with flushed_denormals() if config.flush_denormals else nullcontext():  # CPU only: see the module docstring
-        bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
-        for epoch in bar:
-            started = time.perf_counter()
-            tau = config.tau(epoch)
-            hard = epoch >= config.hard_start()
-            order = torch.randperm(n, generator=generator)
-            total = mse_total = 0.0
-            for start in range(0, n, config.batch_size):
-                ids = order[start : start + config.batch_size].sort().values  # sorted ids: cache-friendly gathers
-                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-                    recon, probs = model(inputs, ids, tau, hard)
-                recon, probs = recon.float(), probs.float()
-                mse = torch.mean((recon - target[ids.to(device)]) ** 2)
-                loss = mse
-                if config.usage_weight:
-                    loss = loss + config.usage_weight * usage_loss(probs)
-                if config.sparsity_weight:
-                    loss = loss + config.sparsity_weight * sparsity_loss(probs)
-                optimizer.zero_grad(set_to_none=False)  # keep the table's gradient buffer; zero it in place
-                loss.backward()
-                optimizer.step()
-                total += float(loss.detach()) * len(ids)
-                mse_total += float(mse.detach()) * len(ids)
-            losses.append(total / n)
-            mses.append(mse_total / n)
-            seconds.append(time.perf_counter() - started)
-            bar.set_postfix(loss=f"{losses[-1]:.4f}", tau=f"{tau:.2f}")
-            if not math.isfinite(losses[-1]):
-                raise FloatingPointError(f"{desc}: training diverged at epoch {epoch} (loss {losses[-1]}); lower segment.lr")
-            if epoch + 1 < config.epochs and config.settled(losses):
-                stopped = True
-                log.info(
-                    "%s: loss settled at epoch %d (no epoch of the last %d beat the hard phase's earlier best %.5f by %.1f%%): "
-                    "stopped, %d of %d epochs saved",
-                    desc, epoch, config.stop_patience, min(losses[config.hard_start() : -config.stop_patience]),
-                    100 * config.stop_min_delta,
-                    config.epochs - epoch - 1, config.epochs,
-                )  # fmt: skip
-                break
-        bar.close()
+    flush_denormals()  # this thread; pools started before it keep theirs (see flush_denormals)
+    bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
+    for epoch in bar:
+        started = time.perf_counter()
+        tau = config.tau(epoch)
+        hard = epoch >= config.hard_start()
+        order = torch.randperm(n, generator=generator)
+        total = mse_total = 0.0
+        for start in range(0, n, config.batch_size):
+            ids = order[start : start + config.batch_size].sort().values  # sorted ids: cache-friendly gathers
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                recon, probs = model(inputs, ids, tau, hard)
+            recon, probs = recon.float(), probs.float()
+            mse = torch.mean((recon - target[ids.to(device)]) ** 2)
+            loss = mse
+            if config.usage_weight:
+                loss = loss + config.usage_weight * usage_loss(probs)
+            if config.sparsity_weight:
+                loss = loss + config.sparsity_weight * sparsity_loss(probs)
+            optimizer.zero_grad(set_to_none=False)  # keep the table's gradient buffer; zero it in place
+            loss.backward()
+            optimizer.step()
+            total += float(loss.detach()) * len(ids)
+            mse_total += float(mse.detach()) * len(ids)
+        losses.append(total / n)
+        mses.append(mse_total / n)
+        seconds.append(time.perf_counter() - started)
+        bar.set_postfix(loss=f"{losses[-1]:.4f}", tau=f"{tau:.2f}")
+        if not math.isfinite(losses[-1]):
+            raise FloatingPointError(f"{desc}: training diverged at epoch {epoch} (loss {losses[-1]}); lower segment.lr")
+        if epoch + 1 < config.epochs and config.settled(losses):
+            stopped = True
+            log.info(
+                "%s: loss settled at epoch %d (no epoch of the last %d beat the hard phase's earlier best %.5f by %.1f%%): "
+                "stopped, %d of %d epochs saved",
+                desc, epoch, config.stop_patience, min(losses[config.hard_start() : -config.stop_patience]),
+                100 * config.stop_min_delta,
+                config.epochs - epoch - 1, config.epochs,
+            )  # fmt: skip
+            break
+    bar.close()
     labels = model.label(inputs)
     usage = np.bincount(labels, minlength=model_config.k) / n
     model = model.cpu()
