@@ -13,9 +13,10 @@ from plyfile import PlyData, PlyElement
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.flame.params import read_flame_params
+from faceparts_pipeline.formats.rig_npz import read_rig_npz, write_rig_npz
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.ply_io import read_gaussian_ply, write_gaussian_ply
-from faceparts_pipeline.rig import Rig, rig_from_bytes, rig_to_bytes
+from faceparts_pipeline.rig import Rig
 from tests.conftest import random_table
 from tests.flame.synthetic import write_flame_params
 
@@ -96,7 +97,7 @@ def test_malformed_properties(drop, extra, retype, poison, text):
 
 def _rig_bytes() -> bytes:
     rng = np.random.default_rng(0)
-    return rig_to_bytes(Rig(rng.integers(0, 10, (6, 3)), rng.normal(size=(3, 10, 3)).astype(np.float32), {"a": np.arange(3)}))
+    return write_rig_npz(Rig(rng.integers(0, 10, (6, 3)), rng.normal(size=(3, 10, 3)).astype(np.float32), {"a": np.arange(3)}))
 
 
 VALID_RIG = _rig_bytes()
@@ -112,7 +113,7 @@ def test_truncated_or_corrupted_rig(cut, flips):
     for pos, value in flips:
         if pos < len(data):
             data[pos] = value
-    _check(rig_from_bytes, bytes(data), "fuzz/rig.npz")
+    _check(read_rig_npz, bytes(data), "fuzz/rig.npz")
 
 
 ARRAYS = st.sampled_from(
@@ -152,7 +153,7 @@ def test_malformed_npz_archives(tmp_path_factory, replace):
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     _check(lambda data, source: read_flame_params(data, source, (40, 160), 10), buffer.getvalue(), "fuzz/flame_param.npz")
-    _check(rig_from_bytes, buffer.getvalue(), "fuzz/rig.npz")
+    _check(read_rig_npz, buffer.getvalue(), "fuzz/rig.npz")
 
 
 @FUZZ

@@ -1,13 +1,11 @@
 """The rig: a triangle mesh whose vertices move over timesteps, with named regions of faces.
 
 Demo avatars and (converted) FLAME avatars both end up as a :class:`Rig`. On disk a rig is one
-``rig.npz`` with ``faces (F,3)``, ``vertices (T,V,3)``, ``neutral_timestep`` and one
-``region__<name>`` array of face indices per region.
+``rig.npz`` (:mod:`faceparts_pipeline.formats.rig_npz`).
 """
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,7 +13,7 @@ import numpy as np
 
 from faceparts_pipeline.errors import AvatarInputError
 
-_REGION_PREFIX = "region__"
+REGION_PREFIX = "region__"  # rig.npz: one region__<name> array of face indices per region
 
 
 @dataclass(frozen=True)
@@ -77,45 +75,5 @@ def validate_rig(rig: Rig, source: str | Path | None = None) -> Rig:
             or region.dtype.kind not in "iu"
             or (region.size and (region.min() < 0 or region.max() >= len(faces)))
         ):
-            raise AvatarInputError(source, f"{_REGION_PREFIX}{name}", f"expected face indices in 0..{len(faces) - 1}")
+            raise AvatarInputError(source, f"{REGION_PREFIX}{name}", f"expected face indices in 0..{len(faces) - 1}")
     return rig
-
-
-def rig_to_bytes(rig: Rig) -> bytes:
-    """Serialise a rig as an ``.npz`` archive (compressed)."""
-    validate_rig(rig)
-    arrays = {
-        "faces": np.asarray(rig.faces, dtype=np.int32),
-        "vertices": np.asarray(rig.vertices, dtype=np.float32),
-        "neutral_timestep": np.asarray(rig.neutral_timestep, dtype=np.int64),
-    }
-    arrays.update({f"{_REGION_PREFIX}{k}": np.asarray(v, dtype=np.int32) for k, v in rig.regions.items()})
-    buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
-    return buffer.getvalue()
-
-
-def rig_from_bytes(data: bytes, source: str | Path) -> Rig:
-    """Parse and validate a ``rig.npz``; errors name the file and the array."""
-    try:
-        archive = np.load(io.BytesIO(data), allow_pickle=False)
-        arrays = {k: archive[k] for k in archive.files}
-    except Exception as exc:  # zipfile / numpy raise many types on corrupt archives
-        raise AvatarInputError(source, "archive", f"expected a readable .npz rig archive ({type(exc).__name__}: {exc})") from exc
-    for key in ("faces", "vertices"):
-        if key not in arrays:
-            raise AvatarInputError(source, key, "missing array (a rig needs 'faces' and 'vertices')")
-    neutral = arrays.get("neutral_timestep", np.asarray(0))
-    if neutral.shape != () or neutral.dtype.kind not in "iu":
-        raise AvatarInputError(source, "neutral_timestep", f"expected an integer scalar, found {neutral.dtype} {neutral.shape}")
-    rig = Rig(
-        faces=arrays["faces"].astype(np.int64) if arrays["faces"].dtype.kind in "iu" else arrays["faces"],
-        vertices=arrays["vertices"],
-        regions={
-            k[len(_REGION_PREFIX) :]: v.astype(np.int64) if v.dtype.kind in "iu" else v
-            for k, v in arrays.items()
-            if k.startswith(_REGION_PREFIX)
-        },
-        neutral_timestep=int(neutral),
-    )
-    return validate_rig(rig, source)

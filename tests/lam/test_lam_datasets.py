@@ -11,9 +11,9 @@ from kedro.io.core import DatasetError
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
+from faceparts_pipeline.formats.rig_npz import write_rig_npz
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.ply_io import write_gaussian_ply
-from faceparts_pipeline.rig import rig_to_bytes
 from faceparts_pipeline.settings import CONFIG_LOADER_ARGS
 from tests.conftest import random_table
 from tests.lam.conftest import HEADS, TinyLam, clip_json, mac_members, realdata_path, write_zip
@@ -79,7 +79,7 @@ def test_fallback_order(tmp_path: Path, tiny: TinyLam) -> None:
     assert rig_ds.load().num_faces == len(tiny.faces)  # no rig.npz / flame_param.npz: LAM > plain 3DGS
     rig = rig_ds.load()
     small = type(rig)(faces=rig.faces[:3], vertices=rig.vertices[:2], regions={}, neutral_timestep=0)
-    (folder / "rig.npz").write_bytes(rig_to_bytes(small))
+    (folder / "rig.npz").write_bytes(write_rig_npz(small))
     assert rig_ds.load().num_faces == 3  # rig.npz > LAM
 
 

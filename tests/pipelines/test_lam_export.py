@@ -7,10 +7,10 @@ from click.testing import CliRunner
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.cli import cli
+from faceparts_pipeline.formats.rig_npz import write_rig_npz
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
 from faceparts_pipeline.ply_io import write_gaussian_ply
-from faceparts_pipeline.rig import rig_to_bytes
 from tests.lam.conftest import mac_members, make_tiny, write_zip
 
 
@@ -41,7 +41,7 @@ def test_export_refuses_bad_requests_and_leaves_no_archive(project, monkeypatch)
     plain = project / "data" / "01_raw" / "avatars" / "plain"
     plain.mkdir()
     (plain / "point_cloud.ply").write_bytes(write_gaussian_ply(table))
-    (plain / "rig.npz").write_bytes(rig_to_bytes(rig))
+    (plain / "rig.npz").write_bytes(write_rig_npz(rig))
     out = project / "plain.zip"
     result = runner.invoke(cli, ["export", "plain", "--out", str(out)])
     assert result.exit_code != 0 and "no LAM archive found for plain" in result.output and "--lam" in result.output

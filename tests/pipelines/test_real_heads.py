@@ -16,10 +16,10 @@ import yaml
 from PIL import Image
 from scipy.spatial import cKDTree
 
+from faceparts_pipeline.formats.rig_npz import read_rig_npz
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
 from faceparts_pipeline.ply_io import read_gaussian_ply
-from faceparts_pipeline.rig import rig_from_bytes
 from tests.pipelines.conftest import PROJECT_ROOT
 
 REALDATA = PROJECT_ROOT.parent / "shared" / "realdata"
@@ -83,7 +83,7 @@ def test_real_heads_are_segmented_named_transplanted_and_evaluated(real_heads, r
     (merged_ply,) = (models / "point_cloud.ply").glob("*/point_cloud.ply")
     (rig_file,) = (models / "rig.npz").glob("*/rig.npz")
     back, back_rig = read_lam(archive, timesteps=2)
-    merged, rig = read_gaussian_ply(merged_ply.read_bytes(), merged_ply), rig_from_bytes(rig_file.read_bytes(), rig_file)
+    merged, rig = read_gaussian_ply(merged_ply.read_bytes(), merged_ply), read_rig_npz(rig_file.read_bytes(), rig_file)
     assert len(back) == len(merged)
     ours, theirs = (globalize(t, r, 0)[["x", "y", "z"]].to_numpy() for t, r in ((merged, rig), (back, back_rig)))
     assert cKDTree(theirs).query(ours)[0].max() < 1e-5
