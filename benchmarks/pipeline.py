@@ -45,8 +45,8 @@ from faceparts_pipeline.demo.avatars import synthesize_avatar
 from faceparts_pipeline.evaluate.protocol import TRANSFER, resolve_settings
 from faceparts_pipeline.evaluate.readings import FaceModels
 from faceparts_pipeline.evaluate.render_set import render_evaluation_set
+from faceparts_pipeline.formats.gaussian_ply import read_ply, write_gaussian_ply
 from faceparts_pipeline.pipelines.segment import nodes, region_nodes
-from faceparts_pipeline.ply_io import read_ply, write_gaussian_ply
 from faceparts_pipeline.render import orbit_camera
 from faceparts_pipeline.render.pictures import avatar_splats
 from faceparts_pipeline.render.projection import project, project_cpu

@@ -13,9 +13,9 @@ from plyfile import PlyData, PlyElement
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.flame.params import read_flame_params
+from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply, write_gaussian_ply
 from faceparts_pipeline.formats.rig_npz import read_rig_npz, write_rig_npz
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.ply_io import read_gaussian_ply, write_gaussian_ply
 from faceparts_pipeline.rig import Rig
 from tests.conftest import random_table
 from tests.flame.synthetic import write_flame_params
@@ -172,7 +172,8 @@ def test_bindings_are_checked_against_the_rig(binding):
 
 
 def _compressed() -> bytes:
-    from tests.test_splat_formats import _encode_compressed, _plain  # noqa: PLC0415 - test helpers
+    from tests.formats.test_compressed_ply import _encode_compressed  # noqa: PLC0415 - test helpers
+    from tests.formats.test_splat import _plain  # noqa: PLC0415
 
     return _encode_compressed(_plain(300, 1), 1)
 

@@ -108,7 +108,8 @@ def standard_3dgs(table: pd.DataFrame, rig: Rig | None, timestep: int, rows: np.
     """``rows`` of an avatar (all by default) as a standard 3DGS table at ``timestep``: global, no binding.
 
     What the segment pipeline writes per segment and the swap pipeline as ``global.ply``: any splat tool
-    (SuperSplat, PlayCanvas's splat-transform) reads it once written with :func:`~faceparts_pipeline.ply_io.write_gaussian_ply`.
+    (SuperSplat, PlayCanvas's splat-transform) reads it once written with
+    :func:`~faceparts_pipeline.formats.gaussian_ply.write_gaussian_ply`.
     """
     part = table if rows is None else gt.with_attrs(table.iloc[np.asarray(rows)].reset_index(drop=True), table)
     world = globalize(part, rig, timestep).drop(columns=[gt.BINDING], errors="ignore")

@@ -16,7 +16,7 @@ from faceparts_pipeline.flame.lbs import blend_shapes, skin
 from faceparts_pipeline.flame.model_file import load_flame_masks, load_flame_model
 from faceparts_pipeline.flame.params import read_flame_params
 from faceparts_pipeline.flame.teeth import add_teeth, teeth_faces
-from faceparts_pipeline.ply_io import write_gaussian_ply
+from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
 from tests.flame.synthetic import flame_like_model, model_from_rig, write_flame_params, write_model
 
 

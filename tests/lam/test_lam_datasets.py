@@ -11,9 +11,9 @@ from kedro.io.core import DatasetError
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
+from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
 from faceparts_pipeline.formats.rig_npz import write_rig_npz
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.ply_io import write_gaussian_ply
 from faceparts_pipeline.settings import CONFIG_LOADER_ARGS
 from tests.conftest import random_table
 from tests.lam.conftest import HEADS, TinyLam, clip_json, mac_members, realdata_path, write_zip

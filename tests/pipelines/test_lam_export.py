@@ -7,10 +7,10 @@ from click.testing import CliRunner
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.cli import cli
+from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
 from faceparts_pipeline.formats.rig_npz import write_rig_npz
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
-from faceparts_pipeline.ply_io import write_gaussian_ply
 from tests.lam.conftest import mac_members, make_tiny, write_zip
 
 

@@ -13,8 +13,8 @@ import yaml
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
+from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.ply_io import write_gaussian_ply
 from tests.flame.synthetic import model_from_rig, write_flame_params, write_model
 
 

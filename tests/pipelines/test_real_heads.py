@@ -16,10 +16,10 @@ import yaml
 from PIL import Image
 from scipy.spatial import cKDTree
 
+from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply
 from faceparts_pipeline.formats.rig_npz import read_rig_npz
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
-from faceparts_pipeline.ply_io import read_gaussian_ply
 from tests.pipelines.conftest import PROJECT_ROOT
 
 REALDATA = PROJECT_ROOT.parent / "shared" / "realdata"

@@ -10,9 +10,9 @@ from kedro.io.core import get_filepath_str
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
 from faceparts_pipeline.formats.avatar_folder import GAUSSIANS_ORDER, LAM, OWN, SPLAT, first_present
+from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply, write_gaussian_ply
+from faceparts_pipeline.formats.splat import read_splat, write_splat
 from faceparts_pipeline.lam import find_lam, read_lam_folder
-from faceparts_pipeline.ply_io import read_gaussian_ply, write_gaussian_ply
-from faceparts_pipeline.splat_formats import read_splat
 
 
 class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
@@ -75,6 +75,8 @@ class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):
         return self._protocol == "file" and find_lam(get_filepath_str(self._filepath.parent, "file")) is not None
 
     def _encode(self, data: pd.DataFrame) -> bytes:
+        if str(self._filepath).endswith(".splat"):  # as _decode reads it
+            return write_splat(data)
         return write_gaussian_ply(data)
 
     def _exists(self) -> bool:

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 import viser
 
+from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
 from faceparts_pipeline.globalize import standard_3dgs
-from faceparts_pipeline.ply_io import write_gaussian_ply
 from faceparts_pipeline.regions.find import REGIONS
 from faceparts_pipeline.viewer.catalog import FIRST_RUN, AvatarData, ProjectCatalog, ViewerError
 from faceparts_pipeline.viewer.scene import DISPLAY_SIZE, Group, display_frame, region_colours, segment_groups, whole_group

@@ -1,4 +1,4 @@
-"""GaussianAvatars / 3DGS ``point_cloud.ply`` <-> Gaussian table, bit-exact both ways.
+"""GaussianAvatars / 3DGS ``point_cloud.ply`` <-> Gaussian table, bit-exact both ways; SuperSplat's compressed PLY read.
 
 plyfile does the PLY parsing; this module checks that the file holds what a Gaussian avatar
 must (docs/architecture.md, "Avatar representation") and names the file and property when it does not. For the common case (binary
@@ -7,6 +7,10 @@ and the records are a zero-copy ``np.frombuffer`` view of the bytes after it, at
 ``PlyData.read`` on an in-memory stream would otherwise take plyfile's element-by-element path
 (~6 s for 50k Gaussians). ASCII, big-endian, list properties and anything the view cannot cover
 (a truncated file) go through plyfile whole, so its checks and errors are unchanged.
+
+SuperSplat / PlayCanvas compressed PLYs (positions, scales, colours quantised per 256-splat chunk) are
+decoded into the same table. No maintained Python package reads them, so the decoder is written here
+from PlayCanvas splat-transform's decompressor; splat-transform (JavaScript) is what writes them.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from plyfile import PlyData, PlyElement, PlyListProperty
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.splat_formats import is_compressed_ply, read_compressed_ply
+from faceparts_pipeline.formats._decoded import decoded_table, logit
 
 log = logging.getLogger(__name__)
 BINDING_PROPERTY = "binding_0"
@@ -31,6 +35,11 @@ QUATERNION_TOLERANCE = 1e-6  # |q| further than this from 1 is normalised on rea
 _MAX_EXACT_FLOAT_INT = 2**24  # float32 holds every integer below this exactly
 _REQUIRED = [*gt.POSITION, *gt.F_DC, gt.OPACITY, *gt.SCALE, *gt.ROTATION]
 _REST = re.compile(r"^f_rest_(\d+)$")
+CHUNK_SIZE = 256  # compressed PLY: splats per quantisation chunk
+CHUNK_BOUNDS = ["min_x", "min_y", "min_z", "max_x", "max_y", "max_z"]
+CHUNK_SCALES = ["min_scale_x", "min_scale_y", "min_scale_z", "max_scale_x", "max_scale_y", "max_scale_z"]
+CHUNK_COLOURS = ["min_r", "min_g", "min_b", "max_r", "max_g", "max_b"]
+PACKED = ["packed_position", "packed_rotation", "packed_scale", "packed_color"]
 
 
 def read_gaussian_ply(data: bytes, source: str | Path, avatar_id: str | None = None) -> pd.DataFrame:
@@ -200,3 +209,81 @@ def read_binding_max(data: bytes, source: str | Path) -> int | None:
     if BINDING_PROPERTY not in names or not len(vertex.data):
         return None
     return int(_binding(vertex.data[BINDING_PROPERTY], str(source)).max())
+
+
+# --- SuperSplat / PlayCanvas compressed PLY (read only: PlayCanvas splat-transform writes it) -------------
+
+
+def is_compressed_ply(ply) -> bool:
+    """A PlayCanvas compressed PLY: a ``chunk`` element and packed uint32 vertex properties."""
+    names = {e.name for e in ply.elements}
+    return "chunk" in names and "vertex" in names and set(PACKED) <= set(ply["vertex"].data.dtype.names or ())
+
+
+def _unorm(values: np.ndarray, shift: int, bits: int) -> np.ndarray:
+    mask = (1 << bits) - 1
+    return ((values >> np.uint32(shift)) & np.uint32(mask)).astype(np.float64) / mask
+
+
+def _unpack_111011(values: np.ndarray) -> np.ndarray:
+    return np.stack([_unorm(values, 21, 11), _unorm(values, 11, 10), _unorm(values, 0, 11)], axis=1)
+
+
+def _unpack_rotation(values: np.ndarray) -> np.ndarray:
+    """Smallest-three encoding: 2 bits name the largest component, 10 bits each for the others."""
+    norm = np.sqrt(2.0)  # the other three lie in [-1/sqrt2, 1/sqrt2]
+    abc = np.stack([(_unorm(values, s, 10) - 0.5) * norm for s in (20, 10, 0)], axis=1)
+    largest = np.sqrt(np.maximum(0.0, 1.0 - (abc**2).sum(axis=1)))
+    which = (values >> np.uint32(30)).astype(np.int64)
+    out = np.empty((len(values), 4))
+    for k in range(4):
+        rows = which == k
+        others = [i for i in range(4) if i != k]
+        out[np.ix_(rows, others)] = abc[rows]
+        out[rows, k] = largest[rows]
+    return out
+
+
+def read_compressed_ply(ply, data: bytes, source: str | Path, avatar_id: str | None = None) -> pd.DataFrame:
+    """SuperSplat's compressed PLY (positions, scales, colours quantised per 256-splat chunk)."""
+    source = str(source)
+    chunk, vertex = ply["chunk"].data, ply["vertex"].data
+    for name in CHUNK_BOUNDS + CHUNK_SCALES:
+        if name not in (chunk.dtype.names or ()):
+            raise AvatarInputError(source, name, "missing chunk property of a compressed PLY")
+    for name in PACKED:
+        if vertex.dtype[name] != np.dtype("uint32"):
+            raise AvatarInputError(source, name, f"expected uint32, found {vertex.dtype[name]}")
+    n = len(vertex)
+    if len(chunk) != -(-n // CHUNK_SIZE):
+        raise AvatarInputError(source, "chunk", f"expected {-(-n // CHUNK_SIZE)} chunks for {n} splats, found {len(chunk)}")
+    ci = np.arange(n) // CHUNK_SIZE
+
+    def lerp(lo: str, hi: str, t: np.ndarray) -> np.ndarray:
+        return chunk[lo][ci].astype(np.float64) * (1 - t) + chunk[hi][ci].astype(np.float64) * t
+
+    pos, scale = _unpack_111011(vertex["packed_position"]), _unpack_111011(vertex["packed_scale"])
+    colour = np.stack([_unorm(vertex["packed_color"], s, 8) for s in (24, 16, 8, 0)], axis=1)
+    has_colours = set(CHUNK_COLOURS) <= set(chunk.dtype.names)
+    columns = {}
+    for i, axis in enumerate("xyz"):
+        columns[gt.POSITION[i]] = lerp(f"min_{axis}", f"max_{axis}", pos[:, i])
+        columns[gt.SCALE[i]] = lerp(f"min_scale_{axis}", f"max_scale_{axis}", scale[:, i])
+    for i, c in enumerate("rgb"):
+        value = lerp(f"min_{c}", f"max_{c}", colour[:, i]) if has_colours else colour[:, i]
+        columns[gt.F_DC[i]] = gt.dc_from_rgb(value)
+    columns[gt.OPACITY] = logit(colour[:, 3])
+    rot = _unpack_rotation(vertex["packed_rotation"])
+    columns.update({name: rot[:, i] for i, name in enumerate(gt.ROTATION)})
+    degree = 0
+    if "sh" in {e.name for e in ply.elements}:
+        sh = ply["sh"].data
+        rest = [name for name in sh.dtype.names if name.startswith("f_rest_")]
+        degree = gt.sh_degree_from_rest(len(rest), source)
+        if len(sh) != n:
+            raise AvatarInputError(source, "sh", f"expected {n} rows, one per splat, found {len(sh)}")
+        for name in rest:
+            q = sh[name].astype(np.float64)
+            unit = np.where(q == 0, 0.0, np.where(q == 255, 1.0, (q + 0.5) / 256))
+            columns[name] = (unit - 0.5) * 8
+    return decoded_table(columns, data, source, avatar_id, degree)

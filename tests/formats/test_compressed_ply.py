@@ -1,4 +1,4 @@
-"""antimatter15 .splat and SuperSplat compressed .ply: encoded here by the formats' rules, read back."""
+"""SuperSplat / PlayCanvas compressed ``.ply``: encoded here by splat-transform's layout, read back as the same table."""
 
 from __future__ import annotations
 
@@ -10,50 +10,7 @@ from plyfile import PlyData, PlyElement
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset
-from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.splat_formats import SH_C0, read_splat
-from tests.conftest import random_table
-
-
-def _plain(n: int = 600, degree: int = 0):
-    table = random_table(n, degree, None, seed=3)
-    table[gt.SCALE] = np.float32(-4.0) + table[gt.SCALE] * np.float32(0.3)
-    table[gt.F_DC] = table[gt.F_DC] * np.float32(0.5)
-    rot = table[gt.ROTATION].to_numpy(np.float64)
-    rot = rot * np.sign(rot[:, :1])  # w >= 0 (q and -q are one rotation)
-    table[gt.ROTATION] = rot.astype(np.float32)
-    return table
-
-
-def _encode_splat(table) -> bytes:  # as antimatter15/splat's convert.py writes it
-    out = np.zeros(len(table), dtype=[("xyz", "<f4", 3), ("scale", "<f4", 3), ("rgba", "u1", 4), ("rot", "u1", 4)])
-    out["xyz"] = table[gt.POSITION].to_numpy()
-    out["scale"] = np.exp(table[gt.SCALE].to_numpy())
-    rgb = 0.5 + SH_C0 * table[gt.F_DC].to_numpy()
-    alpha = 1 / (1 + np.exp(-table[gt.OPACITY].to_numpy()))
-    out["rgba"] = np.clip(np.c_[rgb, alpha] * 255, 0, 255).astype(np.uint8)
-    q = table[gt.ROTATION].to_numpy()
-    out["rot"] = np.clip(q / np.linalg.norm(q, axis=1, keepdims=True) * 128 + 128, 0, 255).astype(np.uint8)
-    return out.tobytes()
-
-
-def test_splat_files_read_as_plain_3dgs(tmp_path):
-    table = _plain()
-    back = read_splat(_encode_splat(table), "x/cap/point_cloud.splat")
-    assert back.attrs[gt.ATTR_SH_DEGREE] == 0 and gt.BINDING not in back.columns and back.attrs[gt.ATTR_AVATAR] == "cap"
-    np.testing.assert_array_equal(back[gt.POSITION].to_numpy(), table[gt.POSITION].to_numpy())
-    np.testing.assert_allclose(back[gt.SCALE].to_numpy(), table[gt.SCALE].to_numpy(), atol=1e-5)
-    rgb = 0.5 + SH_C0 * back[gt.F_DC].to_numpy()
-    np.testing.assert_allclose(rgb, np.clip(0.5 + SH_C0 * table[gt.F_DC].to_numpy(), 0, 1), atol=1 / 255 + 1e-6)
-    dots = np.abs((back[gt.ROTATION].to_numpy() * table[gt.ROTATION].to_numpy()).sum(axis=1))
-    assert dots.min() > 0.99  # 8-bit quaternions
-    folder = tmp_path / "cap"
-    folder.mkdir()
-    (folder / "point_cloud.splat").write_bytes(_encode_splat(table))
-    loaded = AvatarPLYDataset(filepath=str(folder / "point_cloud.ply")).load()  # the catalog's path finds the .splat
-    assert len(loaded) == len(table)
-    with pytest.raises(AvatarInputError, match="multiple of 32"):
-        read_splat(b"\0" * 33, "bad.splat")
+from tests.formats.test_splat import _plain
 
 
 def _pack_111011(t: np.ndarray) -> np.ndarray:
@@ -76,7 +33,7 @@ def _encode_compressed(table, degree: int) -> bytes:  # PlayCanvas splat-transfo
             for i, axis in enumerate("xyz"):
                 chunk[f"min_{prefix}{axis}"][c], chunk[f"max_{prefix}{axis}"][c] = lo[i], hi[i]
             packed[key][rows] = _pack_111011((values[rows] - lo) / np.maximum(hi - lo, 1e-12))
-    rgb = np.clip(0.5 + SH_C0 * table[gt.F_DC].to_numpy(np.float64), 0, 1)
+    rgb = np.clip(0.5 + gt.SH_C0 * table[gt.F_DC].to_numpy(np.float64), 0, 1)
     alpha = 1 / (1 + np.exp(-table[gt.OPACITY].to_numpy(np.float64)))
     c8 = np.round(np.c_[rgb, alpha] * 255).astype(np.uint32)
     packed["packed_color"] = (c8[:, 0] << 24) | (c8[:, 1] << 16) | (c8[:, 2] << 8) | c8[:, 3]

@@ -12,7 +12,7 @@ from plyfile import PlyData, PlyElement
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.ply_io import read_gaussian_ply, write_gaussian_ply
+from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply, write_gaussian_ply
 from tests.conftest import random_table
 
 
