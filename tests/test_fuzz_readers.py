@@ -12,7 +12,7 @@ from plyfile import PlyData, PlyElement
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.flame.params import read_flame_params
+from faceparts_pipeline.formats.flame_params import read_flame_params
 from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply, write_gaussian_ply
 from faceparts_pipeline.formats.rig_npz import read_rig_npz, write_rig_npz
 from faceparts_pipeline.globalize import globalize

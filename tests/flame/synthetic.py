@@ -70,6 +70,14 @@ def write_model(model: dict, path: Path) -> Path:
     return path
 
 
+def small_model_file(folder: Path) -> Path:
+    """A 40-vertex FLAME-like model pickle (10 shape components, 5 joints) in ``folder``."""
+    rng = np.random.default_rng(0)
+    template = rng.normal(0, 0.1, (40, 3))
+    faces = rng.integers(0, 40, (30, 3))
+    return write_model(flame_like_model(template, faces, np.arange(20, 40)), folder / "generic_model.pkl")
+
+
 def write_flame_params(path: Path, num_vertices: int, timesteps: int = 4, num_shape: int = 10, seed: int = 1, **override) -> Path:
     """``flame_param.npz`` with GaussianAvatars' keys: a head turn and a jaw opening over ``timesteps``."""
     rng = np.random.default_rng(seed)

@@ -1,9 +1,8 @@
-"""FLAME without chumpy: model pickles, LBS against a direct computation, teeth, flame_param.npz, the rig dataset."""
+"""FLAME: LBS against a direct computation, teeth, the rig dataset posing flame_param.npz (the files: tests/formats/)."""
 
 from __future__ import annotations
 
 import pickle
-import sys
 
 import numpy as np
 import pytest
@@ -11,21 +10,16 @@ from kedro.io import DatasetError
 from scipy.spatial.transform import Rotation
 
 from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
-from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.flame.lbs import blend_shapes, skin
-from faceparts_pipeline.flame.model_file import load_flame_masks, load_flame_model
-from faceparts_pipeline.flame.params import read_flame_params
 from faceparts_pipeline.flame.teeth import add_teeth, teeth_faces
+from faceparts_pipeline.formats.flame_model import load_flame_model
 from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
-from tests.flame.synthetic import flame_like_model, model_from_rig, write_flame_params, write_model
+from tests.flame.synthetic import flame_like_model, model_from_rig, small_model_file, write_flame_params, write_model
 
 
 @pytest.fixture
 def small_model(tmp_path):
-    rng = np.random.default_rng(0)
-    template = rng.normal(0, 0.1, (40, 3))
-    faces = rng.integers(0, 40, (30, 3))
-    return write_model(flame_like_model(template, faces, np.arange(20, 40)), tmp_path / "generic_model.pkl")
+    return small_model_file(tmp_path)
 
 
 def _direct_lbs(model, shaped: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -41,14 +35,6 @@ def _direct_lbs(model, shaped: np.ndarray, pose: np.ndarray) -> np.ndarray:
         return y if parent < 0 else move(parent, y)
 
     return np.stack([sum(model.weights[v, j] * move(j, posed[v]) for j in range(len(rots))) for v in range(len(posed))])
-
-
-def test_chumpy_pickles_load_without_chumpy(small_model):
-    assert "chumpy" not in sys.modules
-    model = load_flame_model(small_model.read_bytes(), small_model)
-    assert model.v_template.shape == (40, 3) and model.shapedirs.shape == (40, 3, 110) and model.num_shape == 10
-    assert model.j_regressor.shape == (5, 40) and list(model.parents) == [-1, 0, 1, 1, 1]
-    assert "chumpy" not in sys.modules
 
 
 def test_lbs_matches_a_direct_computation(small_model):
@@ -87,25 +73,6 @@ def test_teeth_follow_gaussianavatars_counts_order_and_skinning(tmp_path):
     assert moved[upper].max() < 1e-12 < moved[lower].min()
 
 
-def test_flame_params_are_checked_against_the_model(tmp_path):
-    good = write_flame_params(tmp_path / "a.npz", 40)
-    params = read_flame_params(good.read_bytes(), good, (40, 160), 10)
-    assert params.pose.shape == (4, 5, 3) and params.offset_vertices == 40
-    for override, field in (
-        ({"static_offset": np.zeros((1, 39, 3))}, "static_offset"),
-        ({"jaw_pose": np.zeros((3, 3))}, "jaw_pose"),
-        ({"expr": np.full((4, 100), np.nan)}, "expr"),
-        ({"translation": None}, "translation"),
-        ({"shape": np.ones(300)}, "shape"),
-    ):
-        bad = write_flame_params(tmp_path / "b.npz", 40, **override)
-        with pytest.raises(AvatarInputError) as info:
-            read_flame_params(bad.read_bytes(), bad, (40, 160), 10)
-        assert info.value.field == field and "b.npz" in str(info.value)
-    with pytest.raises(AvatarInputError, match="readable"):
-        read_flame_params(b"not an npz", "c.npz", (40,), 10)
-
-
 def test_rig_dataset_poses_flame_params_with_the_users_model(tmp_path, tiny_avatar):
     model_path = write_model(model_from_rig(tiny_avatar.rig), tmp_path / "generic_model.pkl")
     masks_path = tmp_path / "FLAME_masks.pkl"
@@ -134,18 +101,3 @@ def test_plain_3dgs_needs_no_rig_and_a_rigged_one_without_rig_is_an_error(tmp_pa
     (folder / "point_cloud.ply").write_bytes(write_gaussian_ply(tiny_avatar.gaussians))
     with pytest.raises(DatasetError, match="flame_param.npz"):
         RigDataset(filepath=str(folder / "rig.npz")).load()
-
-
-def test_masks_and_bad_model_files_name_the_key(tmp_path, small_model):
-    path = tmp_path / "masks.pkl"
-    path.write_bytes(pickle.dumps({"lips": np.array([1, 2, 99])}))
-    with pytest.raises(AvatarInputError) as info:
-        load_flame_masks(path.read_bytes(), path, 40)
-    assert info.value.field == "lips"
-    with pytest.raises(AvatarInputError, match="FLAME model pickle"):
-        load_flame_model(b"garbage", "x.pkl")
-    raw = load_flame_model(small_model.read_bytes(), small_model)
-    broken = {"v_template": raw.v_template, "f": raw.faces}
-    with pytest.raises(AvatarInputError) as info:
-        load_flame_model(pickle.dumps(broken), "y.pkl")
-    assert info.value.field == "shapedirs" and "y.pkl" in str(info.value)

@@ -1,1 +1,1 @@
-"""FLAME-rigged avatars (GaussianAvatars): the user's FLAME model file, flame_param.npz, LBS, teeth."""
+"""FLAME-rigged avatars (GaussianAvatars): LBS, teeth and the rig; the files they read are :mod:`faceparts_pipeline.formats`."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from faceparts_pipeline.flame.model_file import FlameModel
+from faceparts_pipeline.formats.flame_model import FlameModel
 
 
 def blend_shapes(model: FlameModel, shape: np.ndarray, expr: np.ndarray) -> np.ndarray:

@@ -6,9 +6,9 @@ import numpy as np
 
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.flame.lbs import blend_shapes, skin
-from faceparts_pipeline.flame.model_file import FlameModel
-from faceparts_pipeline.flame.params import FlameParams
 from faceparts_pipeline.flame.teeth import NUM_TEETH_FACES, NUM_TEETH_VERTICES, add_teeth, teeth_vertex_ids
+from faceparts_pipeline.formats.flame_model import FlameModel
+from faceparts_pipeline.formats.flame_params import FlameParams
 from faceparts_pipeline.rig import Rig, validate_rig
 
 

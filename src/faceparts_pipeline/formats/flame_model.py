@@ -1,8 +1,9 @@
-"""Read a FLAME model pickle (FLAME 2020 ``generic_model.pkl``, FLAME 2023 ``flame2023.pkl``) without chumpy.
+"""FLAME model and mask pickles (FLAME 2020 ``generic_model.pkl``, 2023 ``flame2023.pkl``, ``FLAME_masks.pkl``) without chumpy.
 
 The official pickles were written with chumpy arrays inside. chumpy no longer installs on current
 Python/NumPy, so the unpickler below maps every ``chumpy`` class to a stand-in that keeps the
-pickled state, and :func:`as_array` reads the value (``x``) out of it. Nothing of chumpy runs.
+pickled state, and :func:`as_array` reads the value (``x``) out of it. Nothing of chumpy runs. Read only:
+the files are the FLAME licence holder's, never written by the project.
 """
 
 from __future__ import annotations

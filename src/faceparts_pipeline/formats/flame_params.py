@@ -1,4 +1,8 @@
-"""``flame_param.npz`` (GaussianAvatars' tracked FLAME parameters), validated against the model."""
+"""``flame_param.npz``, GaussianAvatars' tracked FLAME parameters <-> :class:`FlameParams`, validated against the model.
+
+With the avatar's bound PLY (``binding_0``, :mod:`~faceparts_pipeline.formats.gaussian_ply`) this is a
+GaussianAvatars avatar; :mod:`faceparts_pipeline.flame` poses the FLAME model with it.
+"""
 
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ MAX_TIMESTEPS = 1_000_000
 
 @dataclass(frozen=True)
 class FlameParams:
+    """One avatar's tracked FLAME parameters: identity shape, then per timestep expression, pose and translation."""
+
     shape: np.ndarray  # (S,)
     expr: np.ndarray  # (T, E)
     pose: np.ndarray  # (T, 5, 3): rotation (global), neck, jaw, left and right eye
@@ -91,3 +97,24 @@ def read_flame_params(data: bytes, source: str | Path, vertex_counts: tuple[int,
     )
     static = offsets["static_offset"]
     return FlameParams(shape, expr, pose, per["translation"], None if static is None else static[0], offsets["dynamic_offset"])
+
+
+def write_flame_params(params: FlameParams) -> bytes:
+    """``flame_param.npz`` bytes in GaussianAvatars' keys (float64 as held, so reading gives back the same arrays)."""
+    pose = np.asarray(params.pose, dtype=np.float64)
+    arrays = {
+        "shape": np.asarray(params.shape, dtype=np.float64),
+        "expr": np.asarray(params.expr, dtype=np.float64),
+        "rotation": pose[:, 0],
+        "neck_pose": pose[:, 1],
+        "jaw_pose": pose[:, 2],
+        "eyes_pose": np.concatenate([pose[:, 3], pose[:, 4]], axis=1),
+        "translation": np.asarray(params.translation, dtype=np.float64),
+    }
+    if params.static_offset is not None:
+        arrays["static_offset"] = np.asarray(params.static_offset, dtype=np.float64)[None]
+    if params.dynamic_offset is not None:
+        arrays["dynamic_offset"] = np.asarray(params.dynamic_offset, dtype=np.float64)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
