@@ -56,3 +56,6 @@ _._interp_line  # regions/grow.py
 # used by a framework, not by a call vulture can see
 _.export  # cli.py: the `faceparts-pipeline export` click command, registered by its decorator
 _.compress_type  # lam/export.py: zipfile reads the ZipInfo's compression from it
+
+# the formats' writers that only tests call so far (tests/formats/ checks that each reads back as written)
+_.write_flame_params  # formats/flame_params.py: GaussianAvatars' flame_param.npz

@@ -15,10 +15,10 @@ from plyfile import PlyData
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
+from faceparts_pipeline.formats.gltf_mesh import COMPONENT_DTYPES
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
 from faceparts_pipeline.lam.export import HIDDEN_LOGIT, MORPH_TEXELS, check_limits, write_lam
-from faceparts_pipeline.lam.gltf import COMPONENT_DTYPES
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.swap.transfer import merge_segment
 from tests.lam.conftest import (

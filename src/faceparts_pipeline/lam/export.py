@@ -31,10 +31,10 @@ from scipy.spatial import cKDTree
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.formats.gaussian_ply import read_ply
+from faceparts_pipeline.formats.gltf_mesh import COMPONENT_DTYPES, COMPONENTS, HeadMesh, _pick_primitive, _Reader, read_head_mesh
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam.archive import OFFSET, SKIN, _locate, is_cruft
 from faceparts_pipeline.lam.avatar import EXPORT_EXTRAS, ExportMarks, bind_to_faces, export_marks, lam_binding
-from faceparts_pipeline.lam.gltf import COMPONENT_DTYPES, COMPONENTS, HeadMesh, _pick_primitive, _Reader, read_head_mesh
 from faceparts_pipeline.rig import Rig
 
 log = logging.getLogger(__name__)

@@ -1,4 +1,4 @@
-"""The skin.glb reader: positions, triangles and morph targets (dense and sparse) of tiny and real heads."""
+"""The glTF head mesh (LAM's skin.glb): positions, triangles and morph targets (dense and sparse) of tiny and real heads."""
 
 from __future__ import annotations
 
@@ -9,8 +9,13 @@ import pygltflib
 import pytest
 
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.lam.gltf import read_head_mesh
-from tests.lam.conftest import HEADS, TinyLam, build_glb, realdata_path
+from faceparts_pipeline.formats.gltf_mesh import read_head_mesh
+from tests.lam.conftest import HEADS, TinyLam, build_glb, make_tiny, realdata_path
+
+
+@pytest.fixture(scope="module")
+def tiny() -> TinyLam:
+    return make_tiny()
 
 
 def test_tiny_glb_positions_faces_and_targets(tiny: TinyLam) -> None:

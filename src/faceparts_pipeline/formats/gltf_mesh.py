@@ -1,8 +1,9 @@
-"""The head mesh of a LAM ``skin.glb``: positions, triangles and ARKit-named morph targets.
+"""The glTF head mesh (a LAM ``skin.glb``): positions, triangles and ARKit-named morph targets, read from bytes.
 
 pygltflib parses the document and gives the binary blob; this module turns accessors into NumPy
 arrays (by ``componentType`` / ``type``, honouring ``byteStride``, ``normalized`` and **sparse**
-accessors, which LAM uses for most morph targets: no ``bufferView``, only changed vertices stored).
+accessors, which LAM uses for most morph targets: no ``bufferView``, only changed vertices stored). Read only here:
+the project writes a ``skin.glb`` only as an edit of a LAM archive's own (:func:`faceparts_pipeline.lam.export.write_lam`).
 """
 
 from __future__ import annotations
