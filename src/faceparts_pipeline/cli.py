@@ -231,7 +231,7 @@ def export(avatar: str, out: str, lam: str | None, name: str | None, env: str | 
     """Write AVATAR (an id under `avatars`, or swap_<transfer>) as a LAM archive that LAM's web renderer animates."""
     from faceparts_pipeline.atomic import atomic_write_bytes  # noqa: PLC0415
     from faceparts_pipeline.errors import AvatarInputError  # noqa: PLC0415
-    from faceparts_pipeline.lam.archive import lam_archive_bytes  # noqa: PLC0415
+    from faceparts_pipeline.formats.avatar_folder import lam_archive_bytes  # noqa: PLC0415
     from faceparts_pipeline.lam.export import write_lam  # noqa: PLC0415
 
     target = Path(out)

@@ -7,8 +7,9 @@ from pathlib import Path
 import pytest
 
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.lam import find_lam, read_lam, read_lam_files
-from faceparts_pipeline.lam.archive import is_cruft
+from faceparts_pipeline.formats.avatar_folder import read_lam_files
+from faceparts_pipeline.formats.lam_archive import is_cruft
+from faceparts_pipeline.lam import read_lam
 from tests.lam.conftest import HEADS, TinyLam, build_offset_ply, mac_members, make_tiny, realdata_path, write_zip
 
 
@@ -78,20 +79,6 @@ def test_broken_member_names_archive_and_member(tmp_path: Path, tiny: TinyLam) -
 def test_missing_source(tmp_path: Path) -> None:
     with pytest.raises(AvatarInputError, match=r"nowhere\.zip: expected a LAM avatar"):
         read_lam(tmp_path / "nowhere.zip")
-
-
-def test_find_lam_in_avatar_folders(tmp_path: Path, tiny: TinyLam) -> None:
-    assert find_lam(tmp_path) is None  # nothing there
-    write_zip(tmp_path / "other.zip", {"readme.txt": b"not an avatar"})
-    assert find_lam(tmp_path) is None
-    write_zip(tmp_path / "head.zip", mac_members(tiny))
-    assert find_lam(tmp_path) == tmp_path / "head.zip"
-    write_zip(tmp_path / "head2.zip", mac_members(tiny))
-    with pytest.raises(AvatarInputError, match="expected one LAM archive, found 2"):
-        find_lam(tmp_path)
-    (tmp_path / "skin.glb").write_bytes(tiny.skin)
-    (tmp_path / "offset.ply").write_bytes(tiny.offset_ply)
-    assert find_lam(tmp_path) == tmp_path  # the unpacked files win
 
 
 @pytest.mark.parametrize("head", sorted(HEADS))

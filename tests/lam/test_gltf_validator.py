@@ -15,8 +15,9 @@ from collections import Counter
 import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.formats.avatar_folder import read_lam_files
+from faceparts_pipeline.formats.lam_archive import SKIN
 from faceparts_pipeline.lam import read_lam, write_lam
-from faceparts_pipeline.lam.archive import SKIN, read_lam_files
 from faceparts_pipeline.swap.transfer import merge_segment
 from tests.js_tools import JS, node, package_file
 from tests.lam.conftest import realdata_path

@@ -9,10 +9,10 @@ import pandas as pd
 from kedro.io.core import get_filepath_str
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
-from faceparts_pipeline.formats.avatar_folder import GAUSSIANS_ORDER, LAM, OWN, SPLAT, first_present
+from faceparts_pipeline.formats.avatar_folder import GAUSSIANS_ORDER, LAM, OWN, SPLAT, find_lam, first_present
 from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply, write_gaussian_ply
 from faceparts_pipeline.formats.splat import read_splat, write_splat
-from faceparts_pipeline.lam import find_lam, read_lam_folder
+from faceparts_pipeline.lam import read_lam_folder
 
 
 class AvatarPLYDataset(BinaryFileDataset[pd.DataFrame]):

@@ -8,7 +8,7 @@ from typing import Any
 from kedro.io import AbstractDataset, DatasetError
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
-from faceparts_pipeline.lam.archive import find_lam, lam_archive_bytes
+from faceparts_pipeline.formats.avatar_folder import find_lam, lam_archive_bytes
 
 
 class LamArchiveDataset(BinaryFileDataset[bytes]):

@@ -23,12 +23,21 @@ from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.flame.rig import flame_rig, model_for_binding
 from faceparts_pipeline.flame.teeth import NUM_TEETH_VERTICES, add_teeth
-from faceparts_pipeline.formats.avatar_folder import FLAME_PARAMS, LAM, OWN, PLAIN, POINT_CLOUD_FILE, RIG_ORDER, first_present
+from faceparts_pipeline.formats.avatar_folder import (
+    FLAME_PARAMS,
+    LAM,
+    OWN,
+    PLAIN,
+    POINT_CLOUD_FILE,
+    RIG_ORDER,
+    find_lam,
+    first_present,
+)
 from faceparts_pipeline.formats.flame_model import load_flame_masks, load_flame_model
 from faceparts_pipeline.formats.flame_params import read_flame_params
 from faceparts_pipeline.formats.gaussian_ply import read_binding_max
 from faceparts_pipeline.formats.rig_npz import read_rig_npz, write_rig_npz
-from faceparts_pipeline.lam import find_lam, read_lam_folder
+from faceparts_pipeline.lam import read_lam_folder
 from faceparts_pipeline.rig import Rig
 
 log = logging.getLogger(__name__)

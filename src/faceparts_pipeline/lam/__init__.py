@@ -1,18 +1,14 @@
 """LAM (Large Avatar Model) head avatars: ``skin.glb`` + ``offset.ply``, zipped or not, read as a table and a rig."""
 
-from faceparts_pipeline.lam.archive import find_lam, is_lam, read_lam_files
 from faceparts_pipeline.lam.avatar import read_lam, read_lam_folder
 from faceparts_pipeline.lam.clip import ArkitClip, parse_clip, read_clip
 from faceparts_pipeline.lam.export import write_lam
 
 __all__ = [
     "ArkitClip",
-    "find_lam",
-    "is_lam",
     "parse_clip",
     "read_clip",
     "read_lam",
-    "read_lam_files",
     "read_lam_folder",
     "write_lam",
 ]

@@ -18,9 +18,7 @@ from __future__ import annotations
 import io
 import json
 import logging
-import zipfile
 from dataclasses import dataclass
-from pathlib import PurePosixPath
 
 import numpy as np
 import pandas as pd
@@ -32,8 +30,8 @@ from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.formats.gaussian_ply import read_ply
 from faceparts_pipeline.formats.gltf_mesh import COMPONENT_DTYPES, COMPONENTS, HeadMesh, _pick_primitive, _Reader, read_head_mesh
+from faceparts_pipeline.formats.lam_archive import OFFSET, SKIN, read_lam_zip, write_lam_zip
 from faceparts_pipeline.globalize import globalize
-from faceparts_pipeline.lam.archive import OFFSET, SKIN, _locate, is_cruft
 from faceparts_pipeline.lam.avatar import EXPORT_EXTRAS, ExportMarks, bind_to_faces, export_marks, lam_binding
 from faceparts_pipeline.rig import Rig
 
@@ -44,37 +42,6 @@ MORPH_TEXELS = 4096 * 2048
 UINT16_MAX = 65535
 SAME_PLACE_M = 1e-6  # a Gaussian within this of a source Gaussian (and on its triangle) is that Gaussian
 HIDDEN_LOGIT = -100.0  # sigmoid(-100) ~ 4e-44: nothing drawn
-_ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # fixed: the same avatar gives the same bytes
-
-
-@dataclass(frozen=True)
-class LamSource:
-    """A LAM archive's members, read from zip bytes (the skin, the offsets and whatever else it carries)."""
-
-    source: str
-    folder: str  # the members' folder inside the zip ("" at the root)
-    members: dict[str, bytes]  # file name inside the folder -> bytes (cruft dropped)
-
-
-def read_lam_zip(data: bytes, source: str) -> LamSource:
-    """The members of a LAM ``.zip`` given as bytes; a zip without ``skin.glb`` + ``offset.ply`` is refused."""
-    try:
-        archive = zipfile.ZipFile(io.BytesIO(data))
-        names = archive.namelist()
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
-        raise AvatarInputError(source, "archive", f"expected a LAM avatar .zip ({type(exc).__name__}: {exc})") from exc
-    located = _locate(names, source)
-    folder = str(PurePosixPath(located[SKIN]).parent)
-    folder = "" if folder == "." else folder
-    members = {}
-    with archive:
-        for name in names:
-            path = PurePosixPath(name)
-            parent = "" if str(path.parent) == "." else str(path.parent)
-            if name.endswith("/") or is_cruft(name) or parent != folder:
-                continue
-            members[path.name] = archive.read(name)
-    return LamSource(source, folder, members)
 
 
 @dataclass(frozen=True)
@@ -427,7 +394,7 @@ def write_lam(table: pd.DataFrame, rig: Rig, archive: bytes, source: str = "<sou
     skin = _write_skin(lam.members[SKIN], skin_name, plan, all_positions, out_marks)
     order = json.dumps([*order, *range(mesh.num_vertices, total)]).encode()  # the new vertices after the source's
     members = {**lam.members, SKIN: skin, OFFSET: offset_ply, VERTEX_ORDER: order}
-    return _zip(name, members)
+    return write_lam_zip(name, members)
 
 
 def _place(plan: _Plan, positions: np.ndarray, mesh: HeadMesh, xyz: np.ndarray, offsets: np.ndarray,
@@ -466,15 +433,3 @@ def _vertex_order(data: bytes | None, source: str, count: int) -> list:
         if not isinstance(order, list) or len(order) != count:
             raise AvatarInputError(source, VERTEX_ORDER, f"expected a list of {count} vertex indices")
     return order
-
-
-def _zip(name: str, members: dict[str, bytes]) -> bytes:
-    """One folder entry (LAM's renderer takes the zip's last folder entry as the avatar), then its files."""
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        archive.writestr(zipfile.ZipInfo(f"{name}/", date_time=_ZIP_TIME), b"")
-        for member in sorted(members):
-            info = zipfile.ZipInfo(f"{name}/{member}", date_time=_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            archive.writestr(info, members[member])
-    return buffer.getvalue()
