@@ -59,3 +59,4 @@ _.compress_type  # lam/export.py: zipfile reads the ZipInfo's compression from i
 
 # the formats' writers that only tests call so far (tests/formats/ checks that each reads back as written)
 _.write_flame_params  # formats/flame_params.py: GaussianAvatars' flame_param.npz
+_.write_clip  # formats/arkit_clip.py: ARKit clip JSON

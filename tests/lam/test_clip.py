@@ -1,4 +1,4 @@
-"""ARKit clips: parsing with clear errors, sampling to timesteps (0 = neutral), the own clip and the head turn."""
+"""ARKit clips: reading a file, sampling to timesteps (0 = neutral), the own clip and the head turn."""
 
 from __future__ import annotations
 
@@ -9,36 +9,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.lam.clip import clip_weights, head_turn, own_clip_weights, parse_clip, read_clip, turn_pivot
+from faceparts_pipeline.formats.arkit_clip import parse_clip
+from faceparts_pipeline.lam.clip import clip_weights, head_turn, own_clip_weights, read_clip, turn_pivot
 from tests.lam.conftest import CLIP, clip_json, realdata_path
 
 MESH_NAMES = ["eyeBlinkLeft", "eyeBlinkRight", "jawOpen", "mouthSmileLeft", "mouthSmileRight", "browInnerUp"]
-
-
-@pytest.mark.parametrize(
-    ("data", "pattern"),
-    [
-        (b"{not json", r"clip\.json, field 'json': expected a JSON document"),
-        (b"[1, 2]", r"expected a JSON object with 'names' and 'frames', found list"),
-        (b'{"frames": [{"weights": [0.1]}]}', r"field 'names': expected a non-empty list"),
-        (b'{"names": ["jawOpen", "jawOpen"], "frames": [{"weights": [0, 0]}]}', r"field 'names': expected unique names.*jawOpen"),
-        (b'{"names": ["jawOpen"], "frames": []}', r"field 'frames': expected a non-empty list"),
-        (b'{"names": ["jawOpen"]}', r"field 'frames'"),
-        (
-            clip_json(["jawOpen", "eyeBlinkLeft"], [[0.1, 0.2], [0.3]]),
-            r"field 'frames\[1\]\.weights': expected 2 numbers .*found 1 values",
-        ),
-        (b'{"names": ["jawOpen"], "frames": [{"weights": ["a"]}]}', r"frames\[0\]\.weights': expected numbers"),
-        (
-            b'{"names": ["jawOpen"], "frames": [{"weights": [0.1]}, {"weights": [NaN]}]}',
-            r"frames\[1\]\.weights': expected finite",
-        ),
-        (b'{"names": ["jawOpen"], "frames": [{"time": 0}]}', r"frames\[0\]\.weights'"),
-    ],
-)
-def test_clip_errors(data: bytes, pattern: str) -> None:
-    with pytest.raises(AvatarInputError, match=pattern):
-        parse_clip(data, "clip.json")
 
 
 def test_missing_clip_file(tmp_path) -> None:

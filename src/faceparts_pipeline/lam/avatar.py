@@ -19,12 +19,13 @@ import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
+from faceparts_pipeline.formats.arkit_clip import ArkitClip
 from faceparts_pipeline.formats.avatar_folder import find_lam, read_lam_files
 from faceparts_pipeline.formats.gaussian_ply import read_gaussian_ply
 from faceparts_pipeline.formats.gltf_mesh import HeadMesh, read_head_mesh
 from faceparts_pipeline.formats.lam_archive import OFFSET, SKIN
 from faceparts_pipeline.globalize import face_frames, localize
-from faceparts_pipeline.lam.clip import ArkitClip, clip_weights, head_turn, own_clip_weights, read_clip, turn_pivot
+from faceparts_pipeline.lam.clip import clip_weights, head_turn, own_clip_weights, read_clip, turn_pivot
 from faceparts_pipeline.rig import Rig, validate_rig
 
 log = logging.getLogger(__name__)
