@@ -21,8 +21,7 @@ from kedro.io.core import get_filepath_str
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.flame.rig import flame_rig, model_for_binding
-from faceparts_pipeline.flame.teeth import NUM_TEETH_VERTICES, add_teeth
+from faceparts_pipeline.flame.rig import flame_rig, gaussian_avatars_model, tracked_vertex_counts
 from faceparts_pipeline.formats.avatar_folder import (
     FLAME_PARAMS,
     LAM,
@@ -122,19 +121,10 @@ class RigDataset(BinaryFileDataset[Rig | None]):
                 "outside the repository and set `flame: {model: /path/to/it}` in conf/local/globals.yml",
             )
         model = load_flame_model(self._read(self._flame_model), self._flame_model)
-        counts = (model.num_vertices, model.num_vertices + NUM_TEETH_VERTICES)
-        params = read_flame_params(self._read(params_path), params_path, counts, model.num_shape)
-        if params.offset_vertices == counts[1]:
-            model = add_teeth(model)
+        params = read_flame_params(self._read(params_path), params_path, tracked_vertex_counts(model), model.num_shape)
         ply = get_filepath_str(folder / POINT_CLOUD_FILE, self._protocol)
-        if self._fs.exists(ply):
-            binding = read_binding_max(self._read(ply), ply)
-            if binding is not None:
-                model = model_for_binding(model, binding, ply)
-        if params.offset_vertices not in (None, model.num_vertices):
-            raise AvatarInputError(
-                params_path, "static_offset", f"expected {model.num_vertices} vertices, found {params.offset_vertices}"
-            )
+        binding = read_binding_max(self._read(ply), ply) if self._fs.exists(ply) else None
+        model = gaussian_avatars_model(model, params, binding, params_path, ply)
         masks = None
         if self._flame_masks:
             masks = load_flame_masks(self._read(self._flame_masks), self._flame_masks, model.num_vertices)

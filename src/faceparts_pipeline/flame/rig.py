@@ -24,6 +24,26 @@ def model_for_binding(model: FlameModel, max_binding: int, source: str) -> Flame
     )
 
 
+def tracked_vertex_counts(model: FlameModel) -> tuple[int, int]:
+    """The vertex counts a ``flame_param.npz`` may have been tracked with: FLAME's own, and with GaussianAvatars' teeth."""
+    return model.num_vertices, model.num_vertices + NUM_TEETH_VERTICES
+
+
+def gaussian_avatars_model(
+    model: FlameModel, params: FlameParams, max_binding: int | None, params_source: str, ply_source: str
+) -> FlameModel:
+    """The model a GaussianAvatars avatar was tracked with: teeth where its offsets or its ``binding_0`` need them."""
+    if params.offset_vertices == tracked_vertex_counts(model)[1]:
+        model = add_teeth(model)
+    if max_binding is not None:
+        model = model_for_binding(model, max_binding, ply_source)
+    if params.offset_vertices not in (None, model.num_vertices):
+        raise AvatarInputError(
+            params_source, "static_offset", f"expected {model.num_vertices} vertices, found {params.offset_vertices}"
+        )
+    return model
+
+
 def region_faces(faces: np.ndarray, vertex_ids: np.ndarray) -> np.ndarray:
     """Faces whose three vertices all lie in a vertex mask."""
     inside = np.zeros(int(faces.max()) + 1, dtype=bool)
