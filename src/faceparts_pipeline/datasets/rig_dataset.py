@@ -21,14 +21,23 @@ from kedro.io.core import get_filepath_str
 
 from faceparts_pipeline.datasets._file_dataset import BinaryFileDataset
 from faceparts_pipeline.errors import AvatarInputError
-from faceparts_pipeline.flame.model_file import load_flame_masks, load_flame_model
-from faceparts_pipeline.flame.params import read_flame_params
-from faceparts_pipeline.flame.rig import flame_rig, model_for_binding
-from faceparts_pipeline.flame.teeth import NUM_TEETH_VERTICES, add_teeth
-from faceparts_pipeline.formats.avatar_folder import FLAME_PARAMS, LAM, OWN, PLAIN, POINT_CLOUD_FILE, RIG_ORDER, first_present
-from faceparts_pipeline.lam import find_lam, read_lam_folder
-from faceparts_pipeline.ply_io import read_binding_max
-from faceparts_pipeline.rig import Rig, rig_from_bytes, rig_to_bytes
+from faceparts_pipeline.flame.rig import flame_rig, gaussian_avatars_model, tracked_vertex_counts
+from faceparts_pipeline.formats.avatar_folder import (
+    FLAME_PARAMS,
+    LAM,
+    OWN,
+    PLAIN,
+    POINT_CLOUD_FILE,
+    RIG_ORDER,
+    find_lam,
+    first_present,
+)
+from faceparts_pipeline.formats.flame_model import load_flame_masks, load_flame_model
+from faceparts_pipeline.formats.flame_params import read_flame_params
+from faceparts_pipeline.formats.gaussian_ply import read_binding_max
+from faceparts_pipeline.formats.rig_npz import read_rig_npz, write_rig_npz
+from faceparts_pipeline.lam import read_lam_folder
+from faceparts_pipeline.rig import Rig
 
 log = logging.getLogger(__name__)
 
@@ -61,10 +70,10 @@ class RigDataset(BinaryFileDataset[Rig | None]):
         self._lam_clip, self._lam_timesteps = lam_clip, lam_timesteps
 
     def _decode(self, data: bytes, source: str) -> Rig:
-        return rig_from_bytes(data, source)
+        return read_rig_npz(data, source)
 
     def _encode(self, data: Rig) -> bytes:
-        return rig_to_bytes(data)
+        return write_rig_npz(data)
 
     def load(self) -> Rig | None:
         if self._version is not None:
@@ -112,19 +121,10 @@ class RigDataset(BinaryFileDataset[Rig | None]):
                 "outside the repository and set `flame: {model: /path/to/it}` in conf/local/globals.yml",
             )
         model = load_flame_model(self._read(self._flame_model), self._flame_model)
-        counts = (model.num_vertices, model.num_vertices + NUM_TEETH_VERTICES)
-        params = read_flame_params(self._read(params_path), params_path, counts, model.num_shape)
-        if params.offset_vertices == counts[1]:
-            model = add_teeth(model)
+        params = read_flame_params(self._read(params_path), params_path, tracked_vertex_counts(model), model.num_shape)
         ply = get_filepath_str(folder / POINT_CLOUD_FILE, self._protocol)
-        if self._fs.exists(ply):
-            binding = read_binding_max(self._read(ply), ply)
-            if binding is not None:
-                model = model_for_binding(model, binding, ply)
-        if params.offset_vertices not in (None, model.num_vertices):
-            raise AvatarInputError(
-                params_path, "static_offset", f"expected {model.num_vertices} vertices, found {params.offset_vertices}"
-            )
+        binding = read_binding_max(self._read(ply), ply) if self._fs.exists(ply) else None
+        model = gaussian_avatars_model(model, params, binding, params_path, ply)
         masks = None
         if self._flame_masks:
             masks = load_flame_masks(self._read(self._flame_masks), self._flame_masks, model.num_vertices)

@@ -6,9 +6,9 @@ import numpy as np
 
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.flame.lbs import blend_shapes, skin
-from faceparts_pipeline.flame.model_file import FlameModel
-from faceparts_pipeline.flame.params import FlameParams
 from faceparts_pipeline.flame.teeth import NUM_TEETH_FACES, NUM_TEETH_VERTICES, add_teeth, teeth_vertex_ids
+from faceparts_pipeline.formats.flame_model import FlameModel
+from faceparts_pipeline.formats.flame_params import FlameParams
 from faceparts_pipeline.rig import Rig, validate_rig
 
 
@@ -22,6 +22,26 @@ def model_for_binding(model: FlameModel, max_binding: int, source: str) -> Flame
     raise AvatarInputError(
         source, "binding_0", f"expected face indices below {faces + NUM_TEETH_FACES} (FLAME + teeth), found {max_binding}"
     )
+
+
+def tracked_vertex_counts(model: FlameModel) -> tuple[int, int]:
+    """The vertex counts a ``flame_param.npz`` may have been tracked with: FLAME's own, and with GaussianAvatars' teeth."""
+    return model.num_vertices, model.num_vertices + NUM_TEETH_VERTICES
+
+
+def gaussian_avatars_model(
+    model: FlameModel, params: FlameParams, max_binding: int | None, params_source: str, ply_source: str
+) -> FlameModel:
+    """The model a GaussianAvatars avatar was tracked with: teeth where its offsets or its ``binding_0`` need them."""
+    if params.offset_vertices == tracked_vertex_counts(model)[1]:
+        model = add_teeth(model)
+    if max_binding is not None:
+        model = model_for_binding(model, max_binding, ply_source)
+    if params.offset_vertices not in (None, model.num_vertices):
+        raise AvatarInputError(
+            params_source, "static_offset", f"expected {model.num_vertices} vertices, found {params.offset_vertices}"
+        )
+    return model
 
 
 def region_faces(faces: np.ndarray, vertex_ids: np.ndarray) -> np.ndarray:
