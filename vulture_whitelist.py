@@ -56,3 +56,7 @@ _._interp_line  # regions/grow.py
 # used by a framework, not by a call vulture can see
 _.export  # cli.py: the `faceparts-pipeline export` click command, registered by its decorator
 _.compress_type  # lam/export.py: zipfile reads the ZipInfo's compression from it
+
+# the settings mechanism's field kinds, read by tests/test_settings_defaults.py (code and YAML say the same)
+_.is_code_only
+_.is_run_list

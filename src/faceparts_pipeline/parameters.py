@@ -2,8 +2,9 @@
 
 Every pipeline's settings are frozen dataclasses whose field defaults are the only defaults (the YAML shows
 those a user would change, and ``tests/test_settings_defaults.py`` fails where the two disagree). A field is
-declared with :func:`setting` (shown in the YAML) or :func:`code_only` (a default only the code holds), either
-with the range it accepts; its type annotation says the rest. :func:`from_mapping` checks unknown keys, types
+declared with :func:`setting` (shown in the YAML), :func:`code_only` (a default only the code holds) or
+:func:`run_list` (the project's list of what runs: avatars, transfers, variants; none by default), with the
+range it accepts; its type annotation says the rest. :func:`from_mapping` checks unknown keys, types
 and ranges, recursing into nested dataclasses, and raises :class:`SettingsError`::
 
     parameters_segment.yml: segment.split.grow.contrast: expected a number > 0, got -1
@@ -20,6 +21,7 @@ from typing import Any, Literal, TypeVar, Union
 
 T = TypeVar("T")
 CODE_ONLY = "code_only"  # field metadata: a default the YAML does not show
+RUN_LIST = "run_list"  # field metadata: the project's list of what runs, none by default
 
 
 class SettingsError(ValueError):
@@ -97,6 +99,19 @@ def code_only(
 ) -> Any:
     """A field with a default only the code holds (the YAML may still set it); as :func:`setting` otherwise."""
     return _field(default, code=True, ge=ge, gt=gt, le=le, lt=lt, check=check, expected=expected)
+
+
+def run_list(default: Any = None, *, check: Callable[[Any], bool] | None = None, expected: str | None = None) -> Any:
+    """A field listing what the project runs (its avatars, transfers, sweep variants): the YAML holds the project's
+    list, the code's default is none (``default``), so it is the one kind of field whose YAML value differs."""
+    field = _field(default, code=False, ge=None, gt=None, le=None, lt=None, check=check, expected=expected)
+    field.metadata = types.MappingProxyType({**field.metadata, RUN_LIST: True})
+    return field
+
+
+def is_run_list(field: dataclasses.Field) -> bool:
+    """Whether a dataclass field is declared with :func:`run_list`."""
+    return bool(field.metadata.get(RUN_LIST))
 
 
 def is_code_only(field: dataclasses.Field) -> bool:

@@ -53,15 +53,15 @@ def test_only_opaque_eyeball_gaussians_hidden_behind_the_lids_draw_the_lids():
     # a Gaussian only counts when every view sees it behind the lids: a camera beside the lid sees it
     side = Camera(200, 200, 200.0, 200.0, 100.0, 100.0, look_at(np.array([0.0, 0.0, -8.0]), np.array([0.0, 0.0, 0.0])))
     assert not lid_gaussians(table, placed, surface, pieces, eye_faces, [*cameras, side], 0.006).any()
-    # off (the default): no rule, nothing moves
-    assert GrowRules().lid_min_opacity == 0.0
+    # the default is the rule as parameters_regions.yml runs it; 0 switches it off
+    assert GrowRules().lid_min_opacity == 0.006 and GrowRules(lid_min_opacity=0.0).lid_min_opacity == 0.0
 
 
 @pytest.fixture(scope="module")
 def demo_regions():
     demo = synthesize_avatar("demo_00", 0, num_gaussians=20000, num_timesteps=2, seed=0)
     with FaceLandmarker() as model:
-        plain = find_regions(demo.gaussians, demo.rig, model, use_rig_regions=False)
+        plain = find_regions(demo.gaussians, demo.rig, model, rules=GrowRules(lips_grow=0.0), use_rig_regions=False)
         grown = find_regions(demo.gaussians, demo.rig, model, rules=GrowRules(lips_grow=0.05), use_rig_regions=False)
     return plain, grown
 

@@ -93,7 +93,7 @@ def test_make_demos_heads_reach_the_bar_with_the_confs_rules(index, landmarker):
     demo = synthesize_avatar(
         f"{synth['prefix']}{index:02d}", index, num_gaussians=synth["gaussians_per_avatar"], num_timesteps=2, seed=synth["seed"]
     )
-    rules = region_settings(_conf("regions")["regions"])["rules"]
+    rules = region_settings(_conf("regions")["regions"]).rules
     result = find_regions(demo.gaussians, demo.rig, landmarker, rules=rules, use_rig_regions=False)
     scores = region_iou(result.labels, demo.rig.face_region_labels("skin"), face_areas(demo.rig))
     print(index, {k: round(scores[k], 2) for k in SCORED})
@@ -157,9 +157,9 @@ def test_rig_regions_keep_priority_and_flame_names_are_mapped(demo, caplog):
 
 
 def test_bad_region_parameters_name_the_parameter(demo):
-    with pytest.raises(ValueError, match="'rules'.*brow_width"):
+    with pytest.raises(ValueError, match=r"parameters_regions.yml: regions.rules: expected keys among .*got \['brow_width'\]"):
         find_avatar_regions(demo.gaussians, demo.rig, {"rules": {"brow_width": 1.0}})
-    with pytest.raises(ValueError, match="'rig_region_map'.*hair"):
+    with pytest.raises(ValueError, match=r"parameters_regions.yml: regions.rig_region_map: expected .*got \{'scalp': 'hair'\}"):
         find_avatar_regions(demo.gaussians, demo.rig, {"rig_region_map": {"scalp": "hair"}})
 
 

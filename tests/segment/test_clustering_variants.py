@@ -13,9 +13,10 @@ from scipy.spatial import cKDTree
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
+from faceparts_pipeline.parameters import SettingsError, from_mapping
 from faceparts_pipeline.pipelines.segment.nodes import cluster_segments, segment_metrics
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.segment.cluster import NOISE, cluster_channels, clustering_options, knee_eps, spacing_eps
+from faceparts_pipeline.segment.cluster import NOISE, ClusteringSettings, cluster_channels, knee_eps, spacing_eps
 from faceparts_pipeline.segment.surface import auto_rings, face_adjacency, face_reach, face_step, surface_components
 
 REALDATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "realdata"
@@ -179,7 +180,8 @@ def test_the_node_reports_noise_before_attachment_and_keeps_every_gaussian(lip_g
     columns.update({"x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2], gt.BINDING: binding})
     table = gt.make_table(columns, avatar_id="lips", sh_degree=0, frame="global")
     channels = pd.DataFrame({"channel": np.zeros(len(xyz), dtype=np.int64)})
-    params = {"dbscan": {"method": "surface", "min_samples": 10, "noise": "attach", "whole_pieces": False}}
+    dbscan = {"method": "surface", "min_samples": 10, "noise": "attach", "whole_pieces": False}
+    params = {"dbscan": dbscan, "split": {"enabled": False}}
     no_regions = pd.DataFrame({"region": [""] * len(table)})  # regions play no part here
     clusters = cluster_segments(table, channels, rig, table, no_regions, params)
     assert (clusters["cluster"] >= 0).all() and clusters["was_noise"].sum() == 2
@@ -187,7 +189,7 @@ def test_the_node_reports_noise_before_attachment_and_keeps_every_gaussian(lip_g
     history = pd.DataFrame({"epoch": [0], "loss": [1.0]})
     metrics = segment_metrics(history, clusters, pd.DataFrame({"segment_id": ["c0_s0", "c0_s1"]}), {})
     assert metrics["noise_fraction"]["value"] == pytest.approx(2 / len(xyz))
-    dropped = cluster_segments(table, channels, rig, table, no_regions, {"dbscan": {**params["dbscan"], "noise": "drop"}})
+    dropped = cluster_segments(table, channels, rig, table, no_regions, {**params, "dbscan": {**dbscan, "noise": "drop"}})
     assert (dropped["cluster"] == NOISE).sum() == 2
 
 
@@ -269,22 +271,25 @@ def test_real_lam_mesh_keeps_its_eyeballs_apart():
 
 
 def test_clustering_settings_are_validated():
-    with pytest.raises(AvatarInputError, match="segment.dbscan.method"):
-        clustering_options({"method": "kmeans"})
-    with pytest.raises(AvatarInputError, match="segment.dbscan.noise"):
-        clustering_options({"noise": "ignore"})
-    with pytest.raises(AvatarInputError, match="segment.dbscan.eps"):
-        clustering_options({"eps": "elbow"})
-    with pytest.raises(AvatarInputError, match="segment.dbscan.surface_rings"):
-        clustering_options({"surface_rings": 0})
-    with pytest.raises(AvatarInputError, match="segment.dbscan.surface_radius"):
-        clustering_options({"surface_radius": -0.01})
-    with pytest.raises(AvatarInputError, match="segment.dbscan.surface_core"):
-        clustering_options({"surface_core": True, "surface_radius": "eps"})
-    with pytest.raises(AvatarInputError, match="segment.dbscan.whole_pieces"):
-        clustering_options({"whole_pieces": "yes"})
+    def dbscan(block: dict) -> ClusteringSettings:
+        return from_mapping(ClusteringSettings, block, "parameters_segment.yml", "segment.dbscan")
+
+    with pytest.raises(SettingsError, match="parameters_segment.yml: segment.dbscan.method: expected one of 'dbscan'"):
+        dbscan({"method": "kmeans"})
+    with pytest.raises(SettingsError, match="segment.dbscan.noise"):
+        dbscan({"noise": "ignore"})
+    with pytest.raises(SettingsError, match="segment.dbscan.eps"):
+        dbscan({"eps": "elbow"})
+    with pytest.raises(SettingsError, match="segment.dbscan.surface_rings"):
+        dbscan({"surface_rings": 0})
+    with pytest.raises(SettingsError, match="segment.dbscan.surface_radius"):
+        dbscan({"surface_radius": -0.01})
+    with pytest.raises(SettingsError, match="segment.dbscan.surface_core"):
+        dbscan({"surface_core": True, "surface_radius": "eps"})
+    with pytest.raises(SettingsError, match="segment.dbscan.whole_pieces"):
+        dbscan({"whole_pieces": "yes"})
     with pytest.raises(AvatarInputError, match="binding_0"):
         cluster_channels(np.zeros((20, 3)), np.zeros(20, int), binding=np.full(20, 5), faces=np.array([[0, 1, 2]]))
-    defaults = clustering_options({})
-    assert defaults["method"] == "surface" and defaults["noise"] == "attach" and defaults["eps"] == "auto"
-    assert defaults["surface_rings"] == "auto" and defaults["whole_pieces"] and not defaults["surface_core"]
+    defaults = dbscan({})
+    assert defaults.method == "surface" and defaults.noise == "attach" and defaults.eps == "auto"
+    assert defaults.surface_rings == "auto" and defaults.whole_pieces and not defaults.surface_core

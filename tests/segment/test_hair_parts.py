@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from faceparts_pipeline.segment.grouping import grow_settings
+from faceparts_pipeline.parameters import from_mapping
 from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, seen_colour
 
 SKIN_RGB = (0.85, 0.68, 0.58)
@@ -78,9 +78,12 @@ def test_looks_are_compared_as_shown_over_the_skin():
 
 
 def test_grow_settings_name_the_parameter_and_what_was_expected():
-    assert grow_settings({}) is None and grow_settings({"enabled": False}) is None
-    assert grow_settings({"enabled": True, "contrast": 12}) == HairSettings(contrast=12.0)
-    with pytest.raises(ValueError, match=r"'split.grow.contrast': expected CIELAB units > 0, found -1"):
-        grow_settings({"enabled": True, "contrast": -1})
-    with pytest.raises(ValueError, match=r"'split.grow': unknown key\(s\) \['reach'\]"):
-        grow_settings({"enabled": True, "reach": 3})
+    def grow(block: dict) -> HairSettings:
+        return from_mapping(HairSettings, block, "parameters_segment.yml", "segment.split.grow")
+
+    assert grow({}) == HairSettings() and not grow({"enabled": False}).enabled
+    assert grow({"enabled": True, "contrast": 12}) == HairSettings(contrast=12.0)
+    with pytest.raises(ValueError, match=r"parameters_segment.yml: segment.split.grow.contrast: expected a number > 0, got -1"):
+        grow({"enabled": True, "contrast": -1})
+    with pytest.raises(ValueError, match=r"segment.split.grow: expected keys among enabled, contrast, .*got \['radius'\]"):
+        grow({"enabled": True, "radius": 3})

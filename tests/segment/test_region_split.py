@@ -7,12 +7,15 @@ import re
 import numpy as np
 import pytest
 
+from faceparts_pipeline.parameters import from_mapping
 from faceparts_pipeline.render import Camera
 from faceparts_pipeline.render.visibility import AvatarViews
 from faceparts_pipeline.segment.catalog import UNNAMED, semantic_name
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.grouping import group_segments, seen_opacity, split_settings
+from faceparts_pipeline.segment.grouping import group_segments, seen_opacity
 from faceparts_pipeline.segment.region_split import (
+    FillIn,
+    HairRule,
     SplitSettings,
     fill_by_footprint,
     hair_by_regions,
@@ -20,10 +23,16 @@ from faceparts_pipeline.segment.region_split import (
     skin_channel,
     split_parts,
 )
+from faceparts_pipeline.segment.settings import segment_settings
 from tests.render.test_renderer import _splats
 
 STRANDS = {"hair", "left_eyebrow", "right_eyebrow", "beard", "mustache"}
-SETTINGS = SplitSettings(min_size=5)
+PLAIN = {"strand_darker": 0.2, "strand_min_opacity": 0.0}  # the colour bar these cases are drawn for, no opacity bar
+SETTINGS = SplitSettings(min_size=5, **PLAIN)
+
+
+def _split_block(block: dict) -> SplitSettings:
+    return from_mapping(SplitSettings, block, "parameters_segment.yml", "segment.split")
 
 
 def _case():
@@ -61,7 +70,7 @@ def test_a_brow_joined_to_the_hairline_the_lips_in_the_skin_and_an_eye_over_two_
 
 def test_small_pieces_are_left_alone_and_no_regions_change_nothing():
     channels, clusters, parts = _case()
-    _, out, _ = split_parts(channels, clusters, parts, STRANDS, SplitSettings(min_size=9))
+    _, out, _ = split_parts(channels, clusters, parts, STRANDS, SplitSettings(min_size=9, **PLAIN))
     assert (out[parts == "left_eyebrow"] == 0).all()  # 8 Gaussians: too few for a segment
     same_channels, same, _ = split_parts(channels, clusters, np.empty(0, object), STRANDS, SETTINGS)
     assert (same == clusters).all() and (same_channels == channels).all()
@@ -100,7 +109,9 @@ def test_a_strand_part_keeps_only_hair_darker_than_the_skin():
     goatee, chin = key[40:52], key[52:70]
     assert len(set(goatee)) == 1 and goatee[0] != "1_0"  # the dark hair is the beard segment
     assert set(chin) == {"1_0"}  # the skin-coloured chin stays where clustering put it
-    no_rule = split_parts(channels, clusters, parts, STRANDS, SplitSettings(min_size=5, strand_darker=None), colours)[1]
+    no_rule = split_parts(
+        channels, clusters, parts, STRANDS, SplitSettings(min_size=5, strand_darker=None, strand_min_opacity=0.0), colours
+    )[1]
     assert len(set(no_rule[40:70])) == 1 and no_rule[40] != 0  # without the colour rule the whole chin is beard
 
 
@@ -114,7 +125,7 @@ def test_a_strand_part_keeps_only_gaussians_opaque_enough_to_be_seen_as_hair():
     opacity = np.full(len(parts), 0.4)
     opacity[52:62] = 0.08  # the faint ones
     opacity[62:] = 0.05  # faint lips: not a strand part, kept whole
-    settings = SplitSettings(min_size=5, strand_min_opacity=0.15)
+    settings = SplitSettings(min_size=5, strand_darker=0.2, strand_min_opacity=0.15)
     out_channels, out, _ = split_parts(channels, clusters, parts, STRANDS, settings, colours, opacity)
     key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
     brow, faint, lips = key[40:52], key[52:62], key[62:]
@@ -136,7 +147,7 @@ def test_the_hair_drops_face_lines_and_light_skin_and_takes_the_scalps_shown_hig
     clusters = np.zeros(130, dtype=np.int32)
     grey = np.array([[0.8] * 3] * 50 + [[0.8] * 3] * 10 + [[0.9] * 3] * 10 + [[0.1] * 3] * 50 + [[0.7] * 3] * 5 + [[0.2] * 3] * 5)
     shown = np.array([0.9] * 50 + [0.1] * 10 + [0.95] * 10 + [0.8] * 60)
-    settings = SplitSettings(hair=True, hair_min_shown=0.85, hair_darker=0.4)
+    settings = SplitSettings(hair=HairRule(enabled=True, min_shown=0.85, darker=0.4))
     out_channels, out = hair_by_regions(channels, clusters, regions, settings, shown, grey)
     key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
     hair = key == "1_0"
@@ -159,13 +170,13 @@ def test_the_hair_drops_face_lines_and_light_skin_and_takes_the_scalps_shown_hig
         ({"enabled": True, "min_shown": 1.5}, "split.hair.min_shown"),
         ({"enabled": True, "darker": 1.0}, "split.hair.darker"),
         ({"enabled": True, "never_in": "nose"}, "split.hair.never_in"),
-        ({"enabled": True, "shown": 0.8}, "split.hair': unknown"),
+        ({"enabled": True, "shown": 0.8}, "segment.split.hair: expected keys among enabled, min_shown"),
     ],
 )
 def test_bad_hair_settings_name_the_parameter(hair, names):
     with pytest.raises(ValueError, match=re.escape(names)):
-        split_settings({"hair": hair}, 10)
-    assert split_settings({"hair": {"enabled": True, "darker": None}}, 10).hair_darker is None
+        _split_block({"hair": hair})
+    assert _split_block({"hair": {"enabled": True, "darker": None}}).hair.darker is None
 
 
 def test_strands_judged_as_seen_leave_the_half_hidden_shading_under_a_brow_and_keep_hidden_strands():
@@ -181,7 +192,13 @@ def test_strands_judged_as_seen_leave_the_half_hidden_shading_under_a_brow_and_k
     elongation = np.array([1.2] * 70 + [8.0] * 10)  # the last ten: strands under the brow's outer ones
     segment = {
         "dbscan": {"method": "dbscan", "eps": 0.02, "min_samples": 3, "whole_pieces": False},
-        "split": {"enabled": True, "parts": ["left_eyebrow"], "strand_min_opacity": 0.15, "strand_seen": True},
+        "split": {
+            "enabled": True,
+            "parts": ["left_eyebrow"],
+            "strand_min_opacity": 0.15,
+            "strand_seen": True,
+            **{rule: {"enabled": False} for rule in ("grow", "fill_in", "hair")},
+        },
         "semantic": {
             "regions": {"forehead": "skin", "left_brow": "left_eyebrow"},
             "strand_parts": ["left_eyebrow"],
@@ -189,17 +206,17 @@ def test_strands_judged_as_seen_leave_the_half_hidden_shading_under_a_brow_and_k
         },
     }
     args = {"colours": colours, "opacity": opacity, "shown": shown, "elongation": elongation}
-    seen = group_segments(world, channels, segment, regions, **args)
+    seen = group_segments(world, channels, segment_settings(segment), regions, **args)
     brow = seen.cluster[30:50]
     assert len(set(brow)) == 1 and set(seen.cluster[50:70]).isdisjoint(brow)  # the shading stays out of the brow
     assert set(seen.cluster[70:]) == set(brow)  # hidden strands are brow all the same
     assert not (seen_opacity(opacity, shown) >= 0.15)[70:].any()  # (they would not be, judged as seen)
     segment["split"]["strand_seen"] = False
-    raw = group_segments(world, channels, segment, regions, **args)
+    raw = group_segments(world, channels, segment_settings(segment), regions, **args)
     assert len(set(raw.cluster[30:])) == 1  # by raw opacity (0.3 >= 0.15) the shading is brow too
     segment["split"]["strand_seen"] = "yes"
-    with pytest.raises(ValueError, match="split.strand_seen"):
-        group_segments(world, channels, segment, regions, **args)
+    with pytest.raises(ValueError, match="segment.split.strand_seen: expected true or false, got 'yes'"):
+        segment_settings(segment)
 
 
 def _brow_scene():
@@ -223,15 +240,15 @@ def _brow_scene():
 
 def test_the_fill_in_takes_what_shows_through_and_on_a_brow_and_leaves_what_shows_beside_it_or_is_far():
     means, views, channels, clusters, named = _brow_scene()
-    settings = SplitSettings(fill_parts=("left_eyebrow",), fill_coverage=0.35, fill_near=0.006)
+    settings = SplitSettings(fill_in=FillIn(parts=("left_eyebrow",), coverage=0.35, near=0.006))
     out_channels, out = fill_by_footprint(channels, clusters, named, means, views.coverage_votes, settings)
     brow = (out_channels == 1) & (out == 3)
     assert brow.tolist() == [True] * 7 + [False] * 3, "inner and light join; the shading, the far one and the eye stay"
     assert (out_channels[9], out[9]) == (2, 5)
-    off = SplitSettings(fill_parts=(), fill_coverage=0.35, fill_near=0.006)
+    off = SplitSettings(fill_in=FillIn(enabled=False, coverage=0.35, near=0.006))
     same = fill_by_footprint(channels, clusters, named, means, views.coverage_votes, off)
     assert np.array_equal(same[1], clusters) and np.array_equal(same[0], channels)
-    wide = SplitSettings(fill_parts=("left_eyebrow",), fill_coverage=0.35, fill_near=0.1)
+    wide = SplitSettings(fill_in=FillIn(parts=("left_eyebrow",), coverage=0.35, near=0.1))
     assert fill_by_footprint(channels, clusters, named, means, views.coverage_votes, wide)[1][8] == 3, "near enough now"
     strands = np.array([8.0] * 5 + [1.0] * 5)  # a brow drawn with strands: what shows between them is skin
     kept = fill_by_footprint(channels, clusters, named, means, views.coverage_votes, settings, strands, 2.0)
@@ -263,4 +280,4 @@ def test_split_parts_names_the_segment_each_part_became():
 )
 def test_bad_fill_in_settings_name_the_parameter(fill, names):
     with pytest.raises(ValueError, match=re.escape(names)):
-        split_settings({"fill_in": fill}, 10)
+        _split_block({"fill_in": fill})

@@ -33,8 +33,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from numbers import Integral, Real
-from typing import Any
+from typing import Literal
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -42,16 +41,14 @@ from sklearn.cluster import DBSCAN, HDBSCAN
 from sklearn.neighbors import NearestNeighbors
 
 from faceparts_pipeline.errors import AvatarInputError
+from faceparts_pipeline.parameters import from_mapping, setting
 from faceparts_pipeline.segment.surface import NOISE, auto_rings, face_adjacency, face_step, mesh_pieces, surface_components
 
 log = logging.getLogger(__name__)
-METHODS = ("dbscan", "surface", "hdbscan")
-NOISE_MODES = ("attach", "keep", "drop")
-EPS_RULES = ("auto", "knee")
 SPACING_MULTIPLE = 2.0  # eps "auto" = this x the median min_samples-neighbour distance of the channel
 SURFACE_RINGS = "auto"  # surface: bound faces at most this many shared-vertex steps apart are neighbours
 SURFACE_CORE = False  # surface: True = DBSCAN's core rule over the mesh; False = plain connected components
-PARAMS_SOURCE = "conf/*/parameters_segment.yml"
+PARAMS_SOURCE = "parameters_segment.yml"
 
 
 @dataclass(frozen=True)
@@ -96,54 +93,25 @@ def spacing_eps(
     return float(multiple * np.median(distances)) or 1e-6
 
 
-def clustering_options(params: dict[str, Any], source: str = PARAMS_SOURCE) -> dict[str, Any]:
-    """The keyword arguments of :func:`cluster_channels` from a ``segment.dbscan`` block, validated."""
-    eps = params.get("eps", "auto")
-    if not (eps in EPS_RULES or (isinstance(eps, Real) and not isinstance(eps, bool) and eps > 0)):
-        raise AvatarInputError(
-            source, "segment.dbscan.eps", f"expected a positive number (metres) or one of {EPS_RULES}, found {eps!r}"
-        )
-    min_samples = params.get("min_samples", 10)
-    if isinstance(min_samples, bool) or not isinstance(min_samples, Integral) or min_samples < 1:
-        raise AvatarInputError(source, "segment.dbscan.min_samples", f"expected a positive integer, found {min_samples!r}")
-    scale = params.get("eps_scale", 1.0)
-    if isinstance(scale, bool) or not isinstance(scale, Real) or scale <= 0:
-        raise AvatarInputError(source, "segment.dbscan.eps_scale", f"expected a positive number, found {scale!r}")
-    method = params.get("method", "surface")
-    if method not in METHODS:
-        raise AvatarInputError(source, "segment.dbscan.method", f"expected one of {METHODS}, found {method!r}")
-    noise = params.get("noise", "attach")
-    if noise not in NOISE_MODES:
-        raise AvatarInputError(source, "segment.dbscan.noise", f"expected one of {NOISE_MODES}, found {noise!r}")
-    radius = params.get("surface_radius")
-    if not (radius is None or radius == "eps" or (isinstance(radius, Real) and not isinstance(radius, bool) and radius > 0)):
-        raise AvatarInputError(
-            source, "segment.dbscan.surface_radius", f"expected null, 'eps' or a positive number, found {radius!r}"
-        )
-    rings = params.get("surface_rings", SURFACE_RINGS)
-    if rings != "auto" and (isinstance(rings, bool) or not isinstance(rings, Integral) or rings < 1):
-        raise AvatarInputError(source, "segment.dbscan.surface_rings", f"expected 'auto' or a positive integer, found {rings!r}")
-    core = params.get("surface_core", SURFACE_CORE)
-    if not isinstance(core, bool):
-        raise AvatarInputError(source, "segment.dbscan.surface_core", f"expected true or false, found {core!r}")
-    if core and radius is not None:
-        raise AvatarInputError(
-            source, "segment.dbscan.surface_core", "expected false with a surface_radius (the core rule is mesh-only)"
-        )
-    whole = params.get("whole_pieces", True)
-    if not isinstance(whole, bool):
-        raise AvatarInputError(source, "segment.dbscan.whole_pieces", f"expected true or false, found {whole!r}")
-    return {
-        "whole_pieces": whole,
-        "surface_core": core,
-        "eps": eps,
-        "min_samples": int(min_samples),
-        "eps_scale": float(scale),
-        "method": method,
-        "noise": noise,
-        "surface_radius": radius,
-        "surface_rings": rings if rings == "auto" else int(rings),
-    }
+@dataclass(frozen=True)
+class ClusteringSettings:
+    """The ``segment.dbscan`` block: how each channel is clustered (see the module doc)."""
+
+    method: Literal["dbscan", "surface", "hdbscan"] = setting("surface")
+    eps: Literal["auto", "knee"] | float = setting("auto", gt=0)  # metres, or a rule
+    eps_scale: float = setting(1.0, gt=0)  # multiplies an "auto" / "knee" eps
+    min_samples: int = setting(10, ge=1)
+    surface_rings: Literal["auto"] | int = setting(SURFACE_RINGS, ge=1)
+    surface_radius: Literal["eps"] | float | None = setting(None, gt=0)
+    surface_core: bool = setting(SURFACE_CORE)
+    whole_pieces: bool = setting(True)
+    noise: Literal["attach", "keep", "drop"] = setting("attach")
+
+    def check(self) -> tuple[str, str] | None:
+        """The core rule is mesh-only: it takes no ``surface_radius``."""
+        if self.surface_core and self.surface_radius is not None:
+            return "surface_core", "false with a surface_radius (the core rule is mesh-only)"
+        return None
 
 
 def _channel_eps(points: np.ndarray, eps: float | str, min_samples: int, eps_scale: float) -> float:
@@ -188,20 +156,10 @@ def cluster_channels(
     source: str = PARAMS_SOURCE,
 ) -> ClusterResult:
     """Cluster every channel with ``method``, then resolve its noise with ``noise`` (see the module doc)."""
-    clustering_options(
-        {
-            "eps": eps,
-            "min_samples": min_samples,
-            "eps_scale": eps_scale,
-            "method": method,
-            "noise": noise,
-            "surface_radius": surface_radius,
-            "surface_rings": surface_rings,
-            "whole_pieces": whole_pieces,
-            "surface_core": surface_core,
-        },
-        source,
-    )
+    given = {"eps": eps, "min_samples": min_samples, "eps_scale": eps_scale, "method": method, "noise": noise}
+    given |= {"surface_radius": surface_radius, "surface_rings": surface_rings}
+    given |= {"whole_pieces": whole_pieces, "surface_core": surface_core}
+    from_mapping(ClusteringSettings, given, source, "segment.dbscan")
     xyz = np.asarray(xyz, dtype=np.float64)
     channels = np.asarray(channels)
     adjacency = None

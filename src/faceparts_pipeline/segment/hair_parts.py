@@ -22,6 +22,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
+from faceparts_pipeline.parameters import code_only, setting
 from faceparts_pipeline.segment.cluster import NOISE
 
 log = logging.getLogger(__name__)
@@ -34,13 +35,14 @@ REFERENCE_ZONES = {"skin": SKIN_REFERENCE, "clothing": ("clothing",), "lips": ("
 
 @dataclass(frozen=True)
 class HairSettings:
-    """What a part must look like, and how it grows."""
+    """``segment.split.grow``: what a part must look like, and how it grows."""
 
-    contrast: float = 10.0  # CIELAB units from the skin's look that a hair part, and what it grows into, must reach
-    parts: tuple[str, ...] = ("mustache", "beard")  # the parts that grow on
-    neighbours: int = 6  # each Gaussian is joined to this many nearest look-alikes ...
-    reach: float = 8.0  # ... no farther than this many of the avatar's median spacings
-    min_seen: float = 0.1  # Gaussians no view shows this much of (inner surfaces) are never taken
+    enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
+    contrast: float = setting(10.0, gt=0)  # CIELAB units from the skin's look that a hair part, and its growth, must reach
+    parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
+    neighbours: int = code_only(6, ge=1)  # each Gaussian is joined to this many nearest look-alikes ...
+    reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings
+    min_seen: float = code_only(0.1, ge=0, le=1)  # Gaussians no view shows this much of (inner surfaces) are never taken
 
 
 def lab(colours: np.ndarray) -> np.ndarray:

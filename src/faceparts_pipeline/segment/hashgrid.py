@@ -16,6 +16,8 @@ import numba
 import numpy as np
 import torch
 
+from faceparts_pipeline.parameters import setting
+
 PRIMES = (1, 2654435761, 805459861)  # nerfstudio / Instant-NGP spatial hash
 _CORNERS = np.array([[(c >> 0) & 1, (c >> 1) & 1, (c >> 2) & 1] for c in range(8)], dtype=np.int64)
 
@@ -24,11 +26,11 @@ _CORNERS = np.array([[(c >> 0) & 1, (c >> 1) & 1, (c >> 2) & 1] for c in range(8
 class HashGridConfig:
     """L levels of F features in tables of 2^log2_table_size, resolutions min_res -> max_res (geometric)."""
 
-    num_levels: int = 16
-    features_per_level: int = 2
-    log2_table_size: int = 19
-    min_res: int = 16
-    max_res: int = 2048
+    num_levels: int = setting(16, ge=1)
+    features_per_level: int = setting(2, ge=1)
+    log2_table_size: int = setting(19, ge=1)
+    min_res: int = setting(16, ge=1)
+    max_res: int = setting(2048, ge=1)
 
     @property
     def table_size(self) -> int:

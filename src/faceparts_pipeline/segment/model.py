@@ -8,12 +8,13 @@ paper's ablations.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
+from faceparts_pipeline.parameters import from_mapping, setting
 from faceparts_pipeline.segment.features import FEATURE_DIM
 from faceparts_pipeline.segment.hashgrid import HashGridConfig, HashGridEncoding, HashLookup, hash_lookup
 
@@ -22,21 +23,20 @@ from faceparts_pipeline.segment.hashgrid import HashGridConfig, HashGridEncoding
 class DisentanglerConfig:
     """Architecture of the network (the paper's defaults)."""
 
-    k: int = 3
-    hidden: int = 256
-    use_hash_grid: bool = True
-    gumbel: bool = True
-    hash_grid: HashGridConfig = field(default_factory=HashGridConfig)
-    seed: int = 0
+    k: int = setting(3, ge=1)  # bottleneck channels
+    hidden: int = setting(256, ge=1)
+    use_hash_grid: bool = setting(True)  # false: raw xyz input (ablation)
+    gumbel: bool = setting(True)  # false: plain softmax (ablation)
+    hash_grid: HashGridConfig = setting(HashGridConfig())
+    seed: int = setting(0)
 
     def as_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, values: dict) -> DisentanglerConfig:
-        values = dict(values)
-        values["hash_grid"] = HashGridConfig(**values.get("hash_grid", {}))
-        return cls(**values)
+        """A checkpoint's ``model_config`` (:meth:`as_dict`) as the config it was."""
+        return from_mapping(cls, values, "checkpoint", "model_config")
 
 
 @dataclass(frozen=True)

@@ -19,37 +19,87 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from faceparts_pipeline.parameters import code_only, setting
 from faceparts_pipeline.segment.cluster import NOISE
+from faceparts_pipeline.segment.hair_parts import HairSettings
 
 log = logging.getLogger(__name__)
 SKIN = "skin"
 MIN_SHOWN = 0.1  # the fill-in judges only Gaussians the views show at least this much of in all (as the ground truth)
 
 
+SEMANTIC_REGIONS = {  # rig region -> part name
+    "scalp": "hair",
+    "left_brow": "left_eyebrow",
+    "right_brow": "right_eyebrow",
+    "left_eye": "left_eye",
+    "right_eye": "right_eye",
+    "beard_zone": "beard",
+    "mustache_zone": "mustache",
+    "lips": "lips",
+    "clothing": "clothing",
+    **dict.fromkeys(("neck", "skin", "forehead", "nose", "left_cheek", "right_cheek", "left_ear", "right_ear"), "skin"),
+}
+
+
+@dataclass(frozen=True)
+class SemanticSettings:
+    """``segment.semantic``: the part each region names, and which parts must look like strands."""
+
+    regions: dict[str, str] = setting(SEMANTIC_REGIONS)
+    strand_parts: tuple[str, ...] = setting(("hair", "beard", "mustache", "left_eyebrow", "right_eyebrow"))
+    min_elongation: float = setting(2.0, gt=0)  # median longest / second axis of a strand part's splats
+
+
+@dataclass(frozen=True)
+class HairRule:
+    """``segment.split.hair``: the hair segment cleaned along the regions (:func:`hair_by_regions`)."""
+
+    enabled: bool = setting(True)  # false: the hair segment is what clustering made of it
+    min_shown: float = setting(0.85, ge=0, le=1)  # a scalp Gaussian joins the hair when a view shows this share of it
+    darker: float | None = setting(0.4, ge=0, lt=1)  # off the scalp, the hair keeps only what is this much darker than skin
+    never_in: tuple[str, ...] = setting(
+        (
+            "nose", "left_cheek", "right_cheek", "lips", "mustache_zone", "beard_zone",
+            "left_brow", "right_brow", "left_eye", "right_eye",
+        )
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FillIn:
+    """``segment.split.fill_in``: the parts that take what the renders show where they draw (:func:`fill_by_footprint`)."""
+
+    enabled: bool = setting(True)
+    parts: tuple[str, ...] = setting(("left_eyebrow", "right_eyebrow"))
+    coverage: float = setting(0.35, gt=0, lt=1)  # a pixel is the part's where its Gaussians, rendered alone, cover this alpha
+    near: float = setting(0.006, gt=0)  # metres: only Gaussians this close to one of the part's join it
+
+
 @dataclass(frozen=True)
 class SplitSettings:
-    """Which parts are cut out along their regions, the smallest piece worth a segment, and what makes a skin channel."""
+    """``segment.split``: which parts are cut out along their regions, what a strand part takes, and the rules after."""
 
-    parts: tuple[str, ...] = ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard", "clothing")
-    min_size: int = 10  # Gaussians
+    enabled: bool = setting(True)
+    parts: tuple[str, ...] = setting(
+        ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard", "clothing")
+    )
     # given colours: a strand part takes only Gaussians darker than the skin by this share of its luminance
     # (hair is darker than the skin it grows on; None: no colour rule)
-    strand_darker: float | None = 0.2
+    strand_darker: float | None = setting(0.3, ge=0, lt=1)
     # given opacities: a strand part takes only Gaussians at least this opaque (0: all). LAM heads draw ink lines and
     # the shading round brows and a goatee with faint dark Gaussians that a person does not see as hair
-    strand_min_opacity: float = 0.0
-    # the hair rule (:func:`hair_by_regions`); False: the hair segment is what clustering made of it
-    hair: bool = False
-    hair_min_shown: float = 0.85  # a scalp Gaussian joins the hair when some view shows at least this share of it
-    hair_darker: float | None = 0.4  # off the scalp, the hair keeps only Gaussians darker than the skin by this share
-    hair_never_in: tuple[str, ...] = (
-        "nose", "left_cheek", "right_cheek", "lips", "mustache_zone", "beard_zone",
-        "left_brow", "right_brow", "left_eye", "right_eye",
-    )  # fmt: skip
-    # the fill-in (:func:`fill_by_footprint`) of these parts' segments; () = off
-    fill_parts: tuple[str, ...] = ()
-    fill_coverage: float = 0.35  # a pixel is the part's where its Gaussians, rendered alone, cover this much (alpha)
-    fill_near: float = 0.006  # metres: only Gaussians this close to one of the part's join it
+    strand_min_opacity: float = setting(0.15, ge=0, lt=1)
+    strand_seen: bool = setting(True)  # opacity judged as seen (grouping.seen_opacity); false: raw opacity
+    grow: HairSettings = setting(HairSettings())  # the hair parts grown on (hair_parts.extend_parts)
+    fill_in: FillIn = setting(FillIn())
+    hair: HairRule = setting(HairRule())
+    min_size: int = code_only(10, ge=1)  # Gaussians; group_segments sets it to segment.dbscan.min_samples
+
+    @property
+    def fill_parts(self) -> tuple[str, ...]:
+        """The parts the fill-in runs on (none where it is off)."""
+        return self.fill_in.parts if self.fill_in.enabled else ()
 
 
 def skin_channel(channels: np.ndarray, part_of_gaussian: np.ndarray, hair: str = "hair") -> int | None:
@@ -164,11 +214,11 @@ def fill_by_footprint(
     if not parts:
         return channels, clusters
     taken = np.any(list(segment_of.values()), axis=0)  # what a named part holds stays there
-    votes = coverage_votes(np.stack([segment_of[part] for part in parts]), settings.fill_coverage)  # one pass for all
+    votes = coverage_votes(np.stack([segment_of[part] for part in parts]), settings.fill_in.coverage)  # one pass for all
     for part, part_votes in zip(parts, votes, strict=True):
         channel, cluster = named[part]
         members = segment_of[part]
-        distance, _ = cKDTree(positions[members]).query(positions, distance_upper_bound=settings.fill_near)
+        distance, _ = cKDTree(positions[members]).query(positions, distance_upper_bound=settings.fill_in.near)
         inside = (part_votes[:, 1] > part_votes[:, 0]) & (part_votes.sum(axis=1) >= MIN_SHOWN)
         join = np.isfinite(distance) & inside & ~taken & (clusters != NOISE)
         channels[join], clusters[join] = channel, cluster
@@ -214,9 +264,9 @@ def hair_by_regions(
     The hair segment is the one holding most of the scalp region's Gaussians. Clustering over the surface lets
     it run from the hairline down dark lines of the face (LAM draws nostrils, lids and jaw lines with dark
     Gaussians) and leaves the hair's light strands and highlights in the skin's channels. So: its Gaussians in
-    the face's own regions (``settings.hair_never_in``), and those off the scalp that are not darker than the
-    skin by ``settings.hair_darker``, leave it for one segment of their own; every scalp Gaussian that some
-    view shows (``shown`` >= ``settings.hair_min_shown``: on the outside, not the skin under the hair) joins it.
+    the face's own regions (``settings.hair.never_in``), and those off the scalp that are not darker than the
+    skin by ``settings.hair.darker``, leave it for one segment of their own; every scalp Gaussian that some
+    view shows (``shown`` >= ``settings.hair.min_shown``: on the outside, not the skin under the hair) joins it.
     ``hair_segment`` names the hair segment where it is known (the grown hair part).
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
@@ -226,20 +276,20 @@ def hair_by_regions(
         return channels.copy(), clusters.copy()
     hair_channel, hair_cluster = hair_segment or hair_segment_of(channels, clusters, regions, scalp)
     hair = (channels == hair_channel) & (clusters == hair_cluster)
-    leave = hair & np.isin(regions, list(settings.hair_never_in))
-    if colours is not None and settings.hair_darker is not None and len(colours) == len(regions):
+    leave = hair & np.isin(regions, list(settings.hair.never_in))
+    if colours is not None and settings.hair.darker is not None and len(colours) == len(regions):
         skin_regions = ("forehead", "left_cheek", "right_cheek", "nose", "neck")
         luminance = np.asarray(colours, dtype=np.float64).mean(axis=1)
         reference = np.isin(regions, skin_regions)
         if reference.any():
-            light = luminance >= (1.0 - settings.hair_darker) * float(np.median(luminance[reference]))
+            light = luminance >= (1.0 - settings.hair.darker) * float(np.median(luminance[reference]))
             leave |= hair & (regions != scalp) & light
     out_channels, out_clusters = channels.copy(), clusters.copy()
     if leave.any():
         out_clusters[leave] = int(clusters[channels == hair_channel].max()) + 1
     join = np.zeros(len(regions), dtype=bool)
     if shown is not None and len(shown) == len(regions):
-        join = on_scalp & ~hair & (np.asarray(shown) >= settings.hair_min_shown)
+        join = on_scalp & ~hair & (np.asarray(shown) >= settings.hair.min_shown)
         out_channels[join], out_clusters[join] = hair_channel, hair_cluster
     log.info(
         "hair (c%d_s%d): %d Gaussians on the face or lighter than the skin leave it, %d shown scalp Gaussians join it",

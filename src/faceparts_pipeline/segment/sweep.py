@@ -7,8 +7,8 @@ Kedro-free; the sweep pipeline's ``sweep_cells`` node calls :func:`prepare_sweep
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -24,6 +24,9 @@ from faceparts_pipeline.segment.model import DisentanglerConfig, PointInputs
 from faceparts_pipeline.segment.scores import segment_ids, segmentation_scores
 from faceparts_pipeline.segment.sweep_grid import ClusteringCell
 from faceparts_pipeline.segment.train import TrainingConfig, TrainingResult, train_disentangler
+
+if TYPE_CHECKING:  # the regions package loads MediaPipe; only a split variant needs it
+    from faceparts_pipeline.regions.settings import RegionSettings
 
 
 @dataclass(frozen=True)
@@ -52,7 +55,7 @@ def prepare_sweep(
     point_cloud: pd.DataFrame,
     rig: Rig | None,
     cells: list[ClusteringCell],
-    regions: dict[str, Any] | None,
+    regions: RegionSettings,
     ground_truth: pd.DataFrame | None,
 ) -> SweepAvatar:
     """The avatar's inputs, regions (only if a cell splits by region) and views (only if a cell's rules look)."""
@@ -126,10 +129,10 @@ def cell_row(
 
 
 def sweep_k(
-    prepared: SweepAvatar, k: int, cells: list[ClusteringCell], model: dict[str, Any], training: TrainingConfig
+    prepared: SweepAvatar, k: int, cells: list[ClusteringCell], model: DisentanglerConfig, training: TrainingConfig
 ) -> tuple[list[dict[str, Any]], dict[str, np.ndarray]]:
     """Train the model with bottleneck size ``k``, cluster with every cell: its rows, and the first cell's labels."""
-    model_config = DisentanglerConfig.from_dict({**model, "k": int(k)})
+    model_config = replace(model, k=int(k))
     result = train_disentangler(prepared.xyz, prepared.targets, model_config, training, desc=f"{prepared.avatar} k={k}")
     channels = result.model.label(PointInputs.build(prepared.xyz, model_config))
     rows, labels = [], {}

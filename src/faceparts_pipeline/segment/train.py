@@ -21,35 +21,37 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from faceparts_pipeline.parameters import setting, validate
 from faceparts_pipeline.segment.losses import sparsity_loss, usage_loss
 from faceparts_pipeline.segment.model import Disentangler, DisentanglerConfig, PointInputs
 
 log = logging.getLogger(__name__)
+PARAMS_FILE = "parameters_segment.yml"
 
 
 @dataclass(frozen=True)
 class TrainingConfig:
     """Optimisation settings; tau goes geometrically from ``tau_start`` to ``tau_end``."""
 
-    epochs: int = 40
-    batch_size: int = 8192
-    lr: float = 1e-3  # MLPs
-    table_lr: float = 1e-2  # hash tables (Instant-NGP trains its tables faster than its MLP)
-    tau_start: float = 1.0
-    tau_end: float = 0.1
-    hard_from: float = 0.5  # fraction of the epochs after which samples are one-hot (straight-through)
-    usage_weight: float = 0.0
-    sparsity_weight: float = 0.0
-    seed: int = 0
+    epochs: int = setting(40, ge=1)  # the most it runs, and the length of the tau schedule
+    batch_size: int = setting(8192, ge=1)
+    lr: float = setting(1e-3, gt=0)  # MLPs
+    table_lr: float = setting(1e-2, gt=0)  # hash tables (Instant-NGP trains its tables faster than its MLP)
+    tau_start: float = setting(1.0, gt=0)
+    tau_end: float = setting(0.1, gt=0)
+    hard_from: float = setting(0.5, ge=0, le=1)  # fraction of the epochs after which samples are one-hot (straight-through)
+    usage_weight: float = setting(0.0, ge=0)
+    sparsity_weight: float = setting(0.0, ge=0)
+    seed: int = setting(0)
     # stop once the loss has settled in the hard phase: no epoch among the last `stop_patience` beat the best
     # earlier hard-phase epoch by more than `stop_min_delta` (relative), and at least `min_epochs` ran;
     # stop_patience 0 = never stop early. (The soft phase is never judged: on real heads the loss plateaus
     # there at tau ~0.3 and falls again once samples are hard, with the brows and beard forming late.)
-    stop_patience: int = 5
-    stop_min_delta: float = 0.01
-    min_epochs: int = 10
-    cpu_bf16: bool = False  # MLP matmuls in bf16 autocast on the CPU (labels then differ slightly: see README)
-    flush_denormals: bool = True  # CPU: denormal floats flushed to zero while training (see the module docstring)
+    stop_patience: int = setting(5, ge=0)
+    stop_min_delta: float = setting(0.01, ge=0, lt=1)
+    min_epochs: int = setting(10, ge=0)
+    cpu_bf16: bool = setting(False)  # MLP matmuls in bf16 autocast on the CPU (labels then differ slightly: see README)
+    flush_denormals: bool = setting(True)  # CPU: denormal floats flushed to zero while training (see the module docstring)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -120,10 +122,7 @@ def train_disentangler(
     """Fit the disentangler to one avatar's Gaussians; same inputs and seeds give the same model."""
     if len(xyz) != len(targets):
         raise ValueError(f"{len(xyz)} positions but {len(targets)} feature rows")
-    if config.epochs < 1 or config.batch_size < 1:
-        raise ValueError("segment training: epochs and batch_size must be positive")
-    if config.stop_patience < 0 or not 0.0 <= config.stop_min_delta < 1.0:
-        raise ValueError("segment training: expected stop_patience >= 0 and stop_min_delta in [0, 1)")
+    validate(config, PARAMS_FILE, "segment.training")
     inputs = PointInputs.build(xyz, model_config)
     # CUDA when present (the hash grid then runs as plain torch ops); the CPU path needs nothing more
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")

@@ -20,9 +20,9 @@ from faceparts_pipeline.segment.checkpoint import relabel, to_checkpoint
 from faceparts_pipeline.segment.cluster import NOISE
 from faceparts_pipeline.segment.features import FEATURE_NAMES, INPUT_COLUMNS
 from faceparts_pipeline.segment.grouping import group_segments, needs_face_views, needs_views
-from faceparts_pipeline.segment.model import DisentanglerConfig
 from faceparts_pipeline.segment.scores import segmentation_scores
-from faceparts_pipeline.segment.train import TrainingConfig, train_disentangler
+from faceparts_pipeline.segment.settings import segment_settings
+from faceparts_pipeline.segment.train import train_disentangler
 
 log = logging.getLogger(__name__)
 
@@ -34,8 +34,8 @@ def _split(features: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
 def train_model(features: pd.DataFrame, params: dict[str, Any]) -> tuple[dict[str, Any], pd.DataFrame]:
     """Train the disentangler; returns its checkpoint and the per-epoch loss curve."""
     avatar = features.attrs.get(gt.ATTR_AVATAR, "")
-    model_config = DisentanglerConfig.from_dict(params["model"])
-    training = TrainingConfig(**params["training"])
+    settings = segment_settings(params)
+    model_config, training = settings.model, settings.training
     xyz, targets = _split(features)
     result = train_disentangler(xyz, targets, model_config, training, desc=f"{avatar} disentangler")
     log.info(
@@ -79,20 +79,20 @@ def cluster_segments(
     eyeball), filed under the piece's majority channel. The network's own labels stay in ``channels``.
     """
     binding = gaussians[gt.BINDING].to_numpy() if gt.BINDING in gaussians.columns else None
-    split = (params.get("split") or {}).get("enabled", False)
+    settings = segment_settings(params)
     grouped = group_segments(
         global_gaussians[gt.POSITION].to_numpy(np.float64),
         channels["channel"].to_numpy(),
-        params,
-        regions=_regions_of(gaussian_regions, gaussians) if split else None,
+        settings,
+        regions=_regions_of(gaussian_regions, gaussians) if settings.split.enabled else None,
         binding=binding,
         faces=None if rig is None else rig.faces,
         vertices=None if rig is None else rig.vertices_at(_timestep_of(global_gaussians, rig)),
         colours=gt.rgb_from_dc(gaussians[gt.F_DC].to_numpy()),
         opacity=gt.opacity_of(gaussians),
-        shown=avatar_shown_share(gaussians, rig) if needs_views(params) else None,
+        shown=avatar_shown_share(gaussians, rig) if needs_views(settings) else None,
         elongation=elongation(gaussians),
-        coverage_votes=face_views(gaussians, rig).coverage_votes if needs_face_views(params) else None,
+        coverage_votes=face_views(gaussians, rig).coverage_votes if needs_face_views(settings) else None,
     )
     out = pd.DataFrame({"channel": grouped.channel, "cluster": grouped.cluster, "was_noise": grouped.was_noise})
     out["eps"] = out["channel"].map(grouped.eps).astype("float64")
@@ -117,16 +117,16 @@ def catalog_segments(
     params: dict[str, Any],
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, pd.DataFrame]]:
     """Segment table, the segments' local Gaussians, and one global 3DGS PLY table per segment."""
-    semantic = params["semantic"]
+    semantic = segment_settings(params).semantic
     segments, members = build_catalog(
         gaussians,
         global_gaussians,
         clusters["channel"].to_numpy(),
         clusters["cluster"].to_numpy(),
         _regions_of(gaussian_regions, gaussians),
-        semantic["regions"],
-        semantic["strand_parts"],
-        float(semantic["min_elongation"]),
+        semantic.regions,
+        list(semantic.strand_parts),
+        semantic.min_elongation,
         made_as=clusters["part"].astype(str).to_numpy() if "part" in clusters.columns else None,
         hair_only_grown=bool(clusters["grown"].any()) if "grown" in clusters.columns else False,
     )

@@ -1,14 +1,7 @@
 """Thin nodes over :mod:`faceparts_pipeline.regions`: find an avatar's regions, hand them to the rig, score them.
 
-Parameters (all optional), e.g. under ``segment.regions``::
-
-    views: {front: [0, 0], left: [25, 0], right: [-25, 0], low: [0, -15]}  # yaw, pitch (degrees)
-    image_size: 512          # pixels of the renders MediaPipe looks at
-    distance: 2.6            # camera distance in head sizes
-    use_rig_regions: true    # the rig's own regions (demo, FLAME masks) keep priority
-    rig_region_map: {}       # more rig region names -> vocabulary names (null: leave to the landmarks)
-    rules: {}                # GrowRules overrides, e.g. {brow_thickness: 0.2}
-    picture_size: 320        # pixels per view of the regions picture
+Parameters: ``regions`` (``parameters_regions.yml``), parsed into
+:class:`~faceparts_pipeline.regions.settings.RegionSettings`.
 """
 
 from __future__ import annotations
@@ -45,7 +38,7 @@ def find_avatar_regions(
     Gaussian (by position for those far from their bound face: LAM's hair and shoulders), and their picture."""
     result, s = find_regions_from_params(point_cloud, rig, params)
     avatar = point_cloud.attrs.get(gt.ATTR_AVATAR, "avatar")
-    picture = regions_picture(point_cloud, rig, result, size=s["picture_size"], title=f"{avatar}: regions")
+    picture = regions_picture(point_cloud, rig, result, size=s.picture_size, title=f"{avatar}: regions")
     per_gaussian = pd.DataFrame(
         {
             "gaussian": np.arange(len(point_cloud), dtype=np.int64),

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import logging
+from dataclasses import replace
 from typing import Any
 
 import matplotlib
@@ -19,11 +20,13 @@ import pandas as pd  # noqa: E402
 from PIL import Image as PILImage  # noqa: E402
 
 from faceparts_pipeline import gaussian_table as gt  # noqa: E402
+from faceparts_pipeline.parameters import parse_fields  # noqa: E402
 from faceparts_pipeline.render.framing import cameras_from_params  # noqa: E402
 from faceparts_pipeline.render.pictures import avatar_splats, categorical_colours, contact_sheet, render_grid  # noqa: E402
 from faceparts_pipeline.rig import Rig  # noqa: E402
+from faceparts_pipeline.segment.settings import segment_settings  # noqa: E402
 from faceparts_pipeline.segment.sweep import prepare_sweep, sweep_k  # noqa: E402
-from faceparts_pipeline.segment.sweep_grid import clustering_cells  # noqa: E402
+from faceparts_pipeline.segment.sweep_grid import PARAMS_FILE, clustering_cells, sweep_settings  # noqa: E402
 from faceparts_pipeline.segment.train import TrainingConfig  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -44,12 +47,15 @@ def sweep_cells(
 
     Also returns every Gaussian's channel and segment for each k (segments of the first cell), for pictures.
     """
-    cells = clustering_cells(segment, sweep)
-    prepared = prepare_sweep(features, global_gaussians, point_cloud, rig, cells, regions, ground_truth)
-    training = TrainingConfig(**{**segment["training"], **sweep.get("training", {})})
+    from faceparts_pipeline.regions.settings import region_settings  # noqa: PLC0415 (MediaPipe is heavy to import)
+
+    settings, swept = segment_settings(segment), sweep_settings(sweep)
+    cells = clustering_cells(settings, swept)
+    prepared = prepare_sweep(features, global_gaussians, point_cloud, rig, cells, region_settings(regions), ground_truth)
+    training = replace(settings.training, **parse_fields(TrainingConfig, swept.training, PARAMS_FILE, "sweep.training"))
     rows, labels = [], {}
-    for k in sweep["k"]:
-        k_rows, k_labels = sweep_k(prepared, int(k), cells, segment["model"], training)
+    for k in swept.k:
+        k_rows, k_labels = sweep_k(prepared, k, cells, settings.model, training)
         rows += k_rows
         labels.update(k_labels)
         log.info("%s k=%d: %s", prepared.avatar, k, [(r["variant"], r["eps"], r["num_segments"]) for r in k_rows])
