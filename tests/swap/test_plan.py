@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from faceparts_pipeline.swap.plan import DEFAULTS, plan_transfers
+from faceparts_pipeline.swap.plan import SwapSettings, plan_transfers
 
 
 def test_command_line_transfer_wins_and_gets_defaults():
     # --params "swap.source=a,swap.segments=[beard],swap.target=b" replaces the whole swap mapping
     plan = plan_transfers({"source": "a", "segments": ["beard"], "target": "b"})
     assert len(plan) == 1
-    assert plan[0]["name"] == "a__beard__b" and plan[0]["strategy"] == DEFAULTS["strategy"] and plan[0]["n"] == DEFAULTS["n"]
+    assert plan[0]["name"] == "a__beard__b" and plan[0]["strategy"] == SwapSettings.strategy and plan[0]["n"] == SwapSettings.n
 
 
 def test_list_of_transfers_with_overrides():
@@ -31,9 +31,10 @@ def test_list_of_transfers_with_overrides():
 @pytest.mark.parametrize(
     "params,message",
     [
-        ({}, "no transfer given"),
-        ({"transfers": [{"source": "a", "target": "b"}]}, "'segments' is missing"),
-        ({"source": "a", "segments": ["beard"], "target": "a"}, "both 'a'"),
+        ({}, "parameters_swap.yml: swap.transfers: expected at least one transfer"),
+        ({"transfers": [{"source": "a", "target": "b"}]}, r"parameters_swap.yml: swap.transfers\[0\].segments: expected a value"),
+        ({"source": "a", "segments": ["beard"], "target": "a"}, "swap.target: expected an avatar other than the source, got 'a'"),
+        ({"strategy": "swap", "transfers": []}, "swap.strategy: expected one of 'replacement', 'overlap', got 'swap'"),
     ],
 )
 def test_bad_plans_are_refused(params, message):

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.parameters import from_mapping, setting
 from faceparts_pipeline.render.camera import Camera, look_at
 from faceparts_pipeline.rig import Rig
 
@@ -135,23 +136,50 @@ def framed_views(
     }
 
 
-def frame_from_params(rig: Rig | None, table: pd.DataFrame | None, params: Mapping[str, Any] | None) -> HeadFrame:
-    """:func:`head_frame` with the ``up`` / ``front`` settings of a ``render`` parameter block."""
-    params = params or {}
-    return head_frame(rig, table, params.get("up"), params.get("front"))
+@dataclass(frozen=True)
+class AnimationSettings:
+    """``render.animation``: the camera of the animated pictures (the GIF's rate is the catalog's ``fps``)."""
+
+    image_size: int = setting(256, ge=1)
+    view: tuple[float, float] = setting((25.0, 5.0))  # yaw, pitch (degrees)
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """The ``render`` block (``parameters_render.yml``): the pictures' views round the head and their framing."""
+
+    image_size: int = setting(288, ge=1)
+    distance: float = setting(3.2, gt=0)  # camera distance in head sizes (crown to chin) from the head centre
+    up: tuple[float, float, float] | None = setting(None)  # the avatars' up axis; None: +y
+    front: tuple[float, float, float] | None = setting(None)  # the direction the face looks; None: +z
+    views: dict[str, tuple[float, float]] = setting(
+        {"front": (0.0, 0.0), "three_quarter": (40.0, 5.0), "side": (90.0, 0.0)},
+        check=bool,
+        expected="{name: [yaw, pitch]}, at least one",
+    )
+    sheet_timesteps: int = setting(4, ge=1)  # spread over the rig's sequence
+    animation: AnimationSettings = setting(AnimationSettings())
+
+
+def render_settings(params: Mapping[str, Any] | RenderSettings | None) -> RenderSettings:
+    """The ``render`` block as :class:`RenderSettings` (settings already parsed pass through)."""
+    if isinstance(params, RenderSettings):
+        return params
+    return from_mapping(RenderSettings, params, "parameters_render.yml", "render")
 
 
 def cameras_from_params(
-    rig: Rig | None, table: pd.DataFrame | None, params: Mapping[str, Any], size_key: str = "image_size"
+    rig: Rig | None, table: pd.DataFrame | None, params: Mapping[str, Any] | RenderSettings
 ) -> dict[str, Camera]:
-    """The named views of a ``render`` parameter block (``views``, ``distance`` in head sizes, ``up``/``front``)."""
-    frame = frame_from_params(rig, table, params)
-    return framed_views(frame, params["views"], int(params[size_key]), float(params.get("distance", 3.2)))
+    """The named views of the ``render`` settings (``views``, ``distance`` in head sizes, ``up`` / ``front``)."""
+    settings = render_settings(params)
+    frame = head_frame(rig, table, settings.up, settings.front)
+    return framed_views(frame, settings.views, settings.image_size, settings.distance)
 
 
-def animation_camera(rig: Rig | None, table: pd.DataFrame | None, params: Mapping[str, Any]) -> Camera:
-    """The camera of a ``render`` block's ``animation`` (``view: [yaw, pitch]``, ``image_size``)."""
-    anim = params["animation"]
-    frame = frame_from_params(rig, table, params)
-    yaw, pitch = anim["view"]
-    return framed_camera(frame, float(yaw), float(pitch), float(params.get("distance", 3.2)), size=int(anim["image_size"]))
+def animation_camera(rig: Rig | None, table: pd.DataFrame | None, params: Mapping[str, Any] | RenderSettings) -> Camera:
+    """The camera of the ``render`` settings' ``animation`` (``view: [yaw, pitch]``, ``image_size``)."""
+    settings = render_settings(params)
+    frame = head_frame(rig, table, settings.up, settings.front)
+    yaw, pitch = settings.animation.view
+    return framed_camera(frame, yaw, pitch, settings.distance, size=settings.animation.image_size)

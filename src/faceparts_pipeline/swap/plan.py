@@ -9,20 +9,67 @@ from __future__ import annotations
 
 import re
 import shlex
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any, Literal
 
 import pandas as pd
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.errors import AvatarInputError
+from faceparts_pipeline.parameters import SettingsError, code_only, from_mapping, run_list, setting
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.swap.parts import chosen_gaussians
 from faceparts_pipeline.swap.transfer import TransferResult, check_topology, merge_segment, transplant_rig
 
 PROJECT_COMMAND = "faceparts-pipeline"  # the console script (pyproject's [project.scripts])
-# used where neither conf nor the command line says (``--params "swap.source=..."`` replaces the
-# whole ``swap`` mapping, so these must not live only in parameters_swap.yml)
-DEFAULTS = {"strategy": "replacement", "n": 2, "o": 0.3, "hair_transplant": False, "timestep": None}
+PARAMS_FILE = "parameters_swap.yml"
+# what a transfer takes from the swap block where it names none of its own (the fields of SwapSettings)
+SHARED = ("strategy", "n", "o", "hair_transplant", "timestep")
+
+
+@dataclass(frozen=True)
+class TransferSettings:
+    """One item of ``swap.transfers``: its avatars and segments, and any shared setting of its own (None: the block's)."""
+
+    source: str | None = setting(None)
+    segments: tuple[str, ...] | str | None = setting(None)  # "a+b" (what --params can carry) or a list
+    target: str | None = setting(None)
+    strategy: Literal["replacement", "overlap"] | None = code_only(None)
+    n: int | None = code_only(None, ge=0)
+    o: float | None = code_only(None, ge=0, le=1)
+    hair_transplant: bool | None = code_only(None)
+    timestep: int | None = code_only(None, ge=0)
+
+
+@dataclass(frozen=True)
+class SwapSettings:
+    """The ``swap`` block: one transfer named by ``source`` / ``segments`` / ``target``, or the list ``transfers``.
+
+    The defaults live here, not only in parameters_swap.yml: ``--params "swap.source=..."`` replaces the whole
+    ``swap`` mapping."""
+
+    source: str | None = setting(None)
+    segments: tuple[str, ...] | str | None = setting(None)  # semantic names or segment ids (c1_s0)
+    target: str | None = setting(None)
+    # replacement: drop a target triangle's own Gaussians when more than n segment Gaussians land in it;
+    # overlap: the target's Gaussians in receiving triangles keep o x their opacity
+    strategy: Literal["replacement", "overlap"] = setting("replacement")
+    n: int = setting(2, ge=0)
+    o: float = setting(0.3, ge=0, le=1)
+    hair_transplant: bool = setting(False)  # also move the target mesh under the segment to the source's shape
+    timestep: int | None = setting(None, ge=0)  # timestep of the global PLY written for viewers (None: neutral)
+    transfers: tuple[TransferSettings, ...] = run_list(())
+
+
+def swap_settings(params: Mapping[str, Any] | SwapSettings | None) -> SwapSettings:
+    """The ``swap`` block as :class:`SwapSettings` (settings already parsed pass through); None values leave the
+    default in place."""
+    if isinstance(params, SwapSettings):
+        return params
+    return from_mapping(SwapSettings, {k: v for k, v in (params or {}).items() if v is not None}, PARAMS_FILE, "swap")
+
+
 # `kedro run --params` key -> `faceparts-pipeline swap` option, for the suggested command
 SWAP_OPTIONS = {
     "source": "--source",
@@ -35,35 +82,38 @@ SWAP_OPTIONS = {
 SEGMENT_SEPARATORS = re.compile(r"[+,]")
 
 
-def plan_transfers(params: dict[str, Any], *, avatar_ids: list[str] | None = None) -> list[dict[str, Any]]:
+def plan_transfers(params: Mapping[str, Any] | SwapSettings, *, avatar_ids: list[str] | None = None) -> list[dict[str, Any]]:
     """The transfers to run: ``swap.source/segments/target`` if all given, else ``swap.transfers``.
 
     With ``avatar_ids`` (the pipeline's), a source or target outside them is an error here: no
     per-target unit would run it.
     """
-    defaults = {k: v if params.get(k) is None else params[k] for k, v in DEFAULTS.items()}
-    if params.get("source") and params.get("target") and params.get("segments"):
-        plan = [{"source": params["source"], "segments": params["segments"], "target": params["target"]}]
-    else:
-        plan = list(params.get("transfers") or [])
+    settings = swap_settings(params)
+    defaults = {k: getattr(settings, k) for k in SHARED}
+    single = bool(settings.source and settings.target and settings.segments)
+    plan = [TransferSettings(settings.source, settings.segments, settings.target)] if single else list(settings.transfers)
     out = []
-    for i, item in enumerate(plan):
-        transfer = {**defaults, **{k: v for k, v in item.items() if v is not None}}
+    for i, spec in enumerate(plan):
+        where = "swap" if single else f"swap.transfers[{i}]"
+        item = {f.name: getattr(spec, f.name) for f in fields(spec) if getattr(spec, f.name) is not None}
+        transfer = {**defaults, **item}
         for key in ("source", "segments", "target"):
             if not transfer.get(key):
-                raise ValueError(f"swap transfer {i}: parameter '{key}' is missing ({item})")
+                raise SettingsError(PARAMS_FILE, f"{where}.{key}", "a value: a transfer names its source, segments and target")
         segments = transfer["segments"]  # "mustache+left_eyebrow" (what --params can carry) or a list
         transfer["segments"] = (
             [s.strip() for s in segments.split("+") if s.strip()] if isinstance(segments, str) else [str(s) for s in segments]
         )
         if transfer["source"] == transfer["target"]:
-            raise ValueError(f"swap transfer {i}: source and target are both '{transfer['source']}'")
+            raise SettingsError(PARAMS_FILE, f"{where}.target", "an avatar other than the source", transfer["target"])
         for key in ("source", "target") if avatar_ids is not None else ():
             _configured(avatar_ids, transfer[key])
         transfer["name"] = f"{transfer['source']}__{'+'.join(transfer['segments'])}__{transfer['target']}"
         out.append(transfer)
     if not out:
-        raise ValueError("swap: no transfer given; set swap.transfers or swap.source, swap.segments and swap.target")
+        raise SettingsError(
+            PARAMS_FILE, "swap.transfers", "at least one transfer (or swap.source, swap.segments and swap.target)"
+        )
     return out
 
 

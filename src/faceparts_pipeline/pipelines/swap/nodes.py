@@ -20,10 +20,13 @@ from PIL import Image as PILImage
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam.export import write_lam
+from faceparts_pipeline.parameters import from_mapping
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
-from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
+from faceparts_pipeline.render.framing import RenderSettings, animation_camera, cameras_from_params, render_settings
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
 from faceparts_pipeline.rig import Rig
+from faceparts_pipeline.segment.cluster import PARAMS_SOURCE as PARAMS_FILE
+from faceparts_pipeline.segment.region_split import SemanticSettings
 from faceparts_pipeline.swap.check import describe_check, regions_by_part, transfer_check
 from faceparts_pipeline.swap.parts import neutral_rig
 from faceparts_pipeline.swap.plan import edit_avatar, source_piece
@@ -81,7 +84,8 @@ def transfer_onto(
     mine = [t for t in plan if t["target"] == avatar]
     if not mine:
         return outputs
-    part_regions = regions_by_part(semantic["regions"])
+    part_regions = regions_by_part(from_mapping(SemanticSettings, semantic, PARAMS_FILE, "segment.semantic").regions)
+    render = render_settings(render_params)
     regioned = rig_with_regions(rig, result_from_table(regions, f"{avatar}.regions")) if rig is not None else None
     for transfer in mine:
         name, src = transfer["name"], by_source[transfer["source"]]
@@ -90,7 +94,7 @@ def transfer_onto(
         timestep = edited_rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
         check = transfer_check(transfer, piece, result, regioned, part_regions, version)
         log.info("%s: %s", name, describe_check(check))
-        sheet, animation = draw_transfer(transfer, result.merged, edited_rig, point_cloud, rig, src["source_row"], render_params)
+        sheet, animation = draw_transfer(transfer, result.merged, edited_rig, point_cloud, rig, src["source_row"], render)
         models = (result.merged, edited_rig, _global_table(result.merged, edited_rig, timestep), result.changes)
         for out, file, value in zip(outputs, MODEL_FILES, models, strict=False):  # the first four outputs
             out[f"{name}/{file}/{version}"] = value
@@ -117,12 +121,12 @@ def draw_transfer(  # noqa: PLR0913
     target_table: pd.DataFrame,
     target_rig: Rig,
     source_row: list[list[Any]],
-    params: dict[str, Any],
+    params: RenderSettings,
 ) -> tuple[PILImage.Image, list[PILImage.Image]]:
     """Before/after contact sheet (the source on top) and an animation of one edited avatar."""
     name, source, target = transfer["name"], transfer["source"], transfer["target"]
     cameras = cameras_from_params(target_rig, target_table, params)
-    timesteps = spread_timesteps(target_rig.num_timesteps, int(params["sheet_timesteps"]))[:3]
+    timesteps = spread_timesteps(target_rig.num_timesteps, params.sheet_timesteps)[:3]
     cams = list(cameras.values())
     rows = list(source_row)
     labels = [f"source {source}"]
