@@ -294,7 +294,7 @@ def evaluate_benchmark(folder: Path) -> tuple[dict[str, float], float]:
         back = np.asarray(png.load().convert("RGB"))  # ... and read_faces reads it back
         per["PNG write + read"].append(time.perf_counter() - start)
         images[key] = back
-    models = FaceModels.load(settings["identity_model"])
+    models = FaceModels.load(settings.identity_model)
     try:
         for rgb in images.values():
             start = time.perf_counter()
@@ -308,16 +308,17 @@ def evaluate_benchmark(folder: Path) -> tuple[dict[str, float], float]:
         per["Inception (batched)"].append((time.perf_counter() - start) / len(images))
     finally:
         models.close()
-    compiled = per["render original"][len(settings["views"]) :]  # without the first frames (numba compiles)
+    views = settings.protocol.views
+    compiled = per["render original"][len(views) :]  # without the first frames (numba compiles)
     per["render original"] = compiled or per["render original"]
     seconds = {k: statistics.median(v) for k, v in per.items()}
-    total_frames = (PAPER_ORIGINALS + sum(PAPER_TRANSFERS.values())) * PAPER_TIMESTEPS * len(settings["views"])
+    total_frames = (PAPER_ORIGINALS + sum(PAPER_TRANSFERS.values())) * PAPER_TIMESTEPS * len(views)
     per_frame_models = sum(seconds[k] for k in seconds if not k.startswith("render"))
-    render_total = PAPER_ORIGINALS * PAPER_TIMESTEPS * len(settings["views"]) * seconds["render original"]
+    render_total = PAPER_ORIGINALS * PAPER_TIMESTEPS * len(views) * seconds["render original"]
     for cls, count in PAPER_TRANSFERS.items():
-        render_total += count * PAPER_TIMESTEPS * len(settings["views"]) * seconds[f"render edit ({cls})"]
+        render_total += count * PAPER_TIMESTEPS * len(views) * seconds[f"render edit ({cls})"]
     minutes = (render_total + total_frames * per_frame_models) / 60.0
-    print(f"evaluate: paper profile, {len(settings['views'])} views at {settings['image_size']} px, {EVAL_GAUSSIANS} Gaussians "
+    print(f"evaluate: paper profile, {len(views)} views at {settings.protocol.image_size} px, {EVAL_GAUSSIANS} Gaussians "
           f"per head; full protocol {total_frames} frames: rendering {render_total / 60:.1f} min, "
           f"face models + PNG {total_frames * per_frame_models / 60:.1f} min")  # fmt: skip
     return seconds, minutes

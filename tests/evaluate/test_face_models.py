@@ -13,6 +13,7 @@ from PIL import Image
 
 from faceparts_pipeline.evaluate.distribution import frechet_distance
 from faceparts_pipeline.evaluate.metrics import identity_similarity, mean_abs_distance
+from faceparts_pipeline.evaluate.protocol import IdentitySettings
 from faceparts_pipeline.evaluate.readings import FaceModels, read_faces
 from faceparts_pipeline.render.camera import orbit_camera
 from faceparts_pipeline.render.pictures import avatar_splats
@@ -95,7 +96,7 @@ def test_channels_last_inception_gives_the_reference_pipelines_features(models, 
 
 def test_a_missing_arcface_file_is_a_clear_error():
     with pytest.raises(FileNotFoundError, match="arcface_onnx"):
-        FaceModels.load({"arcface_onnx": "/nonexistent/w600k_r50.onnx"})
+        FaceModels.load(IdentitySettings(arcface_onnx="/nonexistent/w600k_r50.onnx"))
 
 
 class _TinyArcFace(torch.nn.Module):  # ArcFace's interface: (1, 3, 112, 112) in [-1, 1] -> 512-d
@@ -115,7 +116,7 @@ def test_a_users_arcface_onnx_gets_aligned_rgb_crops_scaled_to_minus_one_one(tmp
     torch.onnx.export(
         net, torch.zeros(1, 3, 112, 112), str(path), dynamo=False, input_names=["input.1"], output_names=["embedding"]
     )
-    models = FaceModels.load({"arcface_onnx": str(path)})
+    models = FaceModels.load(IdentitySettings(arcface_onnx=str(path)))
     try:
         assert "ArcFace ONNX (w600k_tiny.onnx)" in models.names()["ID"]
         embedding = models.identity.embed(photo)

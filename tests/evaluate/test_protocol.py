@@ -14,12 +14,13 @@ def _segments(*names: str) -> pd.DataFrame:
 
 def test_profiles_and_overrides():
     quick, paper = resolve_settings({}), resolve_settings({"profile": "paper"})
-    assert (quick["timesteps"], paper["timesteps"]) == (3, 20) and len(paper["views"]) == 3
-    assert resolve_settings({"profile": "paper", "timesteps": 5, "image_size": None})["timesteps"] == 5
-    assert resolve_settings({"identity_model": {"arcface_onnx": "/x.onnx"}})["identity_model"]["min_face_size"] == 32
-    with pytest.raises(ValueError, match="'profile'.*paper"):
+    assert (quick.protocol.timesteps, paper.protocol.timesteps) == (3, 20) and len(paper.protocol.views) == 3
+    given = resolve_settings({"profile": "paper", "timesteps": 5, "image_size": None})
+    assert (given.protocol.timesteps, given.protocol.image_size) == (5, 512)  # null: the profile's
+    assert resolve_settings({"identity_model": {"arcface_onnx": "/x.onnx"}}).identity_model.min_face_size == 32
+    with pytest.raises(ValueError, match="parameters_evaluate.yml: evaluate.profile: expected one of 'quick', 'paper'"):
         resolve_settings({"profile": "fast"})
-    with pytest.raises(ValueError, match="'timesteps'"):
+    with pytest.raises(ValueError, match="evaluate.timesteps: expected null or an integer >= 1, got 0"):
         resolve_settings({"timesteps": 0})
 
 

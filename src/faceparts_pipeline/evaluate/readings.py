@@ -11,6 +11,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from faceparts_pipeline.evaluate.face_models import ArcFaceOnnxIdentity, InceptionFeatures, MediaPipeFaceAnalysis, SFaceIdentity
+from faceparts_pipeline.evaluate.protocol import IdentitySettings
 
 READING_COLUMNS = ["key", "face_found", "identity", "landmarks_found", "blendshapes", "pose", "inception"]
 
@@ -24,11 +25,10 @@ class FaceModels:
     inception: InceptionFeatures
 
     @classmethod
-    def load(cls, identity_settings: dict[str, Any] | None = None) -> FaceModels:
+    def load(cls, identity_settings: IdentitySettings | None = None) -> FaceModels:
         """SFace (or the user's ArcFace ONNX when ``arcface_onnx`` is set), MediaPipe and Inception."""
-        settings = identity_settings or {}
-        min_size = int(settings.get("min_face_size", 32))
-        path = settings.get("arcface_onnx")
+        settings = identity_settings or IdentitySettings()
+        min_size, path = settings.min_face_size, settings.arcface_onnx
         identity = ArcFaceOnnxIdentity(path, min_size) if path else SFaceIdentity(min_size)
         return cls(identity, MediaPipeFaceAnalysis(), InceptionFeatures())
 

@@ -17,10 +17,10 @@ import torch
 from tqdm.auto import tqdm
 
 from faceparts_pipeline import gaussian_table as gt
-from faceparts_pipeline.evaluate.protocol import TRANSFER, frame_key
+from faceparts_pipeline.evaluate.protocol import TRANSFER, EvaluateSettings, frame_key
 from faceparts_pipeline.render.camera import Camera
 from faceparts_pipeline.render.edit import Edit, render_edit
-from faceparts_pipeline.render.framing import frame_from_params, framed_views
+from faceparts_pipeline.render.framing import framed_views, head_frame
 from faceparts_pipeline.render.pictures import avatar_splats, spread_timesteps
 from faceparts_pipeline.render.projection import project_cpu
 from faceparts_pipeline.render.renderer import gsplat_available, render
@@ -30,10 +30,11 @@ from faceparts_pipeline.segment.catalog import segments_table
 from faceparts_pipeline.swap.transfer import check_topology, merge_segment
 
 
-def evaluation_cameras(rig: Rig | None, table: pd.DataFrame | None, settings: dict[str, Any]) -> dict[str, Camera]:
+def evaluation_cameras(rig: Rig | None, table: pd.DataFrame | None, settings: EvaluateSettings) -> dict[str, Camera]:
     """The protocol's views (yaw, pitch in degrees) around one avatar's head, at the protocol's image size."""
-    frame = frame_from_params(rig, table, settings)
-    return framed_views(frame, settings["views"], int(settings["image_size"]), float(settings["distance"]))
+    frame = head_frame(rig, table, settings.up, settings.front)
+    protocol = settings.protocol
+    return framed_views(frame, protocol.views, protocol.image_size, protocol.distance)
 
 
 def evaluation_timesteps(rig: Rig, count: int) -> list[int]:
@@ -141,7 +142,7 @@ class _LazyFrames:
 def render_evaluation_set(
     plan: list[dict[str, Any]],
     avatar: Callable[[str], dict[str, Any]],
-    settings: dict[str, Any],
+    settings: EvaluateSettings,
     originals: list[str] | None = None,
 ) -> dict[str, Callable[[], np.ndarray]]:
     """RGB uint8 renders, each behind a loader, keyed ``original/<avatar>/t<t>_<view>`` and ``edited/<pair>/t<t>_<view>``.
@@ -152,7 +153,7 @@ def render_evaluation_set(
     limits which unmodified avatars are rendered (default: every source and target of ``plan``);
     of a source outside it only ``rig`` and ``segment_gaussians`` are asked for.
     """
-    background = tuple(float(c) for c in settings["background"])
+    background, protocol = settings.background, settings.protocol
     pairs = {f"edited/{p['name']}": p for p in plan if p["kind"] == TRANSFER}
     if originals is None:
         originals = list(dict.fromkeys([a for p in plan for a in (p["source"], p["target"])]))
@@ -166,15 +167,15 @@ def render_evaluation_set(
         pair = pairs[folder]
         src, tgt = avatar(pair["source"]), avatar(pair["target"])
         segment = segments_table(src["segment_gaussians"], pair["segments"], pair["source"])
-        edited = merge_segment(tgt["point_cloud"], segment, settings["strategy"], int(settings["n"]), float(settings["o"]))
+        edited = merge_segment(tgt["point_cloud"], segment, settings.strategy, settings.n, settings.o)
         added = edited.merged.iloc[edited.transferred].reset_index(drop=True)
         added.attrs = dict(edited.merged.attrs)
-        overlap = settings["strategy"] == "overlap"
+        overlap = settings.strategy == "overlap"
         return _Edited(f"original/{pair['target']}", edited.merged, added, edited.kept, overlap)
 
     folders = {f"original/{a}": a for a in originals} | {folder: p["target"] for folder, p in pairs.items()}
     owners = list(dict.fromkeys(folders.values()))
-    steps = {a: evaluation_timesteps(avatar(a)["rig"], int(settings["timesteps"])) for a in owners}
+    steps = {a: evaluation_timesteps(avatar(a)["rig"], protocol.timesteps) for a in owners}
     # the target's head frame places the cameras of its original and of every edit of it
     framing = {a: evaluation_cameras(avatar(a)["rig"], avatar(a)["point_cloud"], settings) for a in owners}
     cameras = {folder: framing[owner] for folder, owner in folders.items()}
@@ -182,7 +183,7 @@ def render_evaluation_set(
         frame_key(folder, t, view): (folder, t, view)
         for folder, owner in folders.items()
         for t in steps[owner]
-        for view in settings["views"]
+        for view in protocol.views
     }
     uses: dict[tuple[str, int, str], int] = {}
     for folder, t, view in keys.values():  # an original frame serves its own key and every edit of its avatar

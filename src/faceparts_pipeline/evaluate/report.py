@@ -9,7 +9,7 @@ import pandas as pd
 
 from faceparts_pipeline.evaluate.distribution import frechet_distance, kernel_inception_distance
 from faceparts_pipeline.evaluate.metrics import identity_similarity, mean_abs_distance
-from faceparts_pipeline.evaluate.protocol import CONTROL, REFERENCE, TRANSFER, edited_key
+from faceparts_pipeline.evaluate.protocol import CONTROL, REFERENCE, TRANSFER, EvaluateSettings, edited_key
 
 FRAME_COLUMNS = [
     "pair", "kind", "class", "source", "target", "frame", "id", "aed", "apd",
@@ -112,13 +112,14 @@ def _cell(row: pd.Series, metric: str) -> str:
     return "n/a" if np.isnan(mean) else f"{mean:.3f} ({std:.3f})"
 
 
-def table1_markdown(table: pd.DataFrame, models: dict[str, str], settings: dict[str, Any]) -> str:
+def table1_markdown(table: pd.DataFrame, models: dict[str, str], settings: EvaluateSettings) -> str:
     """The table as Markdown, with the models that produced each column and what was counted as missed."""
+    protocol = settings.protocol
     lines = [
         "# Face-part transfer evaluation (paper Table 1 protocol)",
         "",
-        f"Profile `{settings['profile']}`: {settings['timesteps']} timestamps x {len(settings['views'])} views "
-        f"({', '.join(settings['views'])}), {settings['image_size']} px renders; strategy {settings['strategy']}.",
+        f"Profile `{settings.profile}`: {protocol.timesteps} timestamps x {len(protocol.views)} views "
+        f"({', '.join(protocol.views)}), {protocol.image_size} px renders; strategy {settings.strategy}.",
         "",
         "| Segment | AED ↓ | APD ↓ | ID ↑ | FID ↓ | KID ↓ | pairs | frames | missed (ID / AED,APD) |",
         "|---|---|---|---|---|---|---|---|---|",

@@ -43,7 +43,7 @@ def plan_evaluation(params: dict[str, Any], *data: Any, avatar_ids: list[str]) -
     rigged = [a for a in avatar_ids if a not in plain]
     plan = plan_pairs(rigged, {a: segments[a] for a in rigged}, settings)
     kinds = pd.Series([p["kind"] for p in plan]).value_counts().to_dict()
-    log.info("evaluate (%s profile): %s pairs over %s", settings["profile"], kinds, avatar_ids)
+    log.info("evaluate (%s profile): %s pairs over %s", settings.profile, kinds, avatar_ids)
     return plan
 
 
@@ -85,7 +85,7 @@ def read_evaluation_faces(renders: dict[str, Any], params: dict[str, Any]) -> tu
     """Identity, expression, pose and Inception readings of one target's renders, and the models' names."""
     if not renders:
         return pd.DataFrame(columns=READING_COLUMNS), {}
-    models = FaceModels.load(resolve_settings(params)["identity_model"])
+    models = FaceModels.load(resolve_settings(params).identity_model)
     try:
         readings = read_faces(renders, models)
     finally:
