@@ -2,8 +2,8 @@
 # child run per (avatar, k, variant, eps, min_samples) under one parent run; clustering re-runs for
 # every cell on the model of its k. `avatars` is read when the pipelines are built (null: the configured avatars).
 sweep:
-  avatars: [demo_00, demo_01]
-  k: [3, 4, 5, 6, 7]
+  avatars: [demo_00, demo_01]  # null: the configured avatars
+  k: [3, 4, 5, 6, 7]          # bottleneck sizes, one model each
   eps: [auto]               # the eps grid of DBSCAN variants that name none (and of the run without variants)
   min_samples: 10           # or a list; a variant's own value wins
   # Clustering variants: segment.dbscan overrides plus `split` (the region split on / off); list values are

@@ -2,8 +2,8 @@
 # Changing `count` or `prefix` changes the pipelines' namespaces: they are read when the
 # pipelines are built, so set them here (or in conf/local), not with --params.
 synthesize:
-  count: 6
-  prefix: demo_
+  count: 6                      # demo avatars
+  prefix: demo_                 # their ids: <prefix><index:02d>
   gaussians_per_avatar: 50000
-  timesteps: 24
+  timesteps: 24                 # frames of each rig's motion
   seed: 7

@@ -4,7 +4,7 @@
 # when the pipelines are built: set them here, in conf/local or in an environment (conf/testbed), not with --params.
 testbed:
   heads: null  # avatar ids under data/01_raw/avatars/ with a ground_truth.parquet; null: the demo avatars
-  seed: 25
+  seed: 25     # every variant's own seed derives from it, the head, the style and the colour
   # `style` in its own colour (black), or `style/colour`; colours: black, brown, blond, grey, red. Styles joined
   # by `+` grow on one head (the last entry: issue 25's third head, thick brows, a goatee down over the collar and
   # a mustache drooping past the mouth corners)
@@ -31,6 +31,6 @@ testbed:
     - clean_shaven
     - goatee_long+horseshoe_mustache+thick_brows
   sheet:  # one front and one three-quarter render per variant (the project's CPU renderer)
-    image_size: 256
+    image_size: 256  # pixels of each view
     distance: 2.0  # head sizes from the head's centre
-    views: {front: [0.0, -5.0], three_quarter: [35.0, -10.0]}
+    views: {front: [0.0, -5.0], three_quarter: [35.0, -10.0]}  # yaw, pitch (degrees)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from kedro.pipeline import Pipeline
 
+from faceparts_pipeline.evaluate.protocol import resolve_settings
 from faceparts_pipeline.pipelines import evaluate, segment, swap, sweep, synthesize, testbed
 from faceparts_pipeline.project_config import configured_avatar_ids, data_exists, data_root, demo_avatar_ids, load_parameters
+from faceparts_pipeline.segment.sweep_grid import sweep_settings
+from faceparts_pipeline.testbed.settings import testbed_settings
 
 
 def register_pipelines() -> dict[str, Pipeline]:
@@ -23,12 +26,12 @@ def register_pipelines() -> dict[str, Pipeline]:
     synth = synthesize.create_pipeline(demo)
     seg = segment.create_pipeline(avatars, scored)
     transfer = swap.create_pipeline(avatars)
-    swept = (params.get("sweep") or {}).get("avatars") or avatars
+    swept = sweep_settings(params.get("sweep")).avatars or avatars
     grid = sweep.create_pipeline(list(swept), scored | {a for a in swept if has_truth(a)})
-    evaluated = (params.get("evaluate") or {}).get("avatars") or avatars
+    evaluated = resolve_settings(params.get("evaluate")).avatars or avatars
     scoring = evaluate.create_pipeline(list(evaluated))
-    bed = params.get("testbed") or {}
-    grown = testbed.create_pipeline(list(bed.get("heads") or demo), list(bed.get("variants") or []))
+    bed = testbed_settings(params.get("testbed"))
+    grown = testbed.create_pipeline(list(bed.heads or demo), list(bed.variants))
     return {
         "__default__": synth + seg + transfer + scoring,
         "synthesize": synth,

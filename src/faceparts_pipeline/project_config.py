@@ -7,6 +7,8 @@ project's ``conf/`` with Kedro's own config loader.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +16,8 @@ import fsspec
 from kedro.config import OmegaConfigLoader
 from kedro.utils import find_kedro_project
 from omegaconf.resolvers import oc
+
+from faceparts_pipeline.parameters import from_mapping, setting
 
 
 def project_path() -> Path:
@@ -62,11 +66,27 @@ def data_exists(root: str, relative: str) -> bool:
     return bool(fs.exists(f"{base.rstrip('/')}/{relative}"))
 
 
+@dataclass(frozen=True)
+class DemoIds:
+    """The part of the ``synthesize`` block the pipelines' structure depends on: how many demo avatars, named how
+    (the rest of the block is :class:`~faceparts_pipeline.demo.avatars.DemoSettings`)."""
+
+    count: int = setting(6, ge=0)
+    prefix: str = setting("demo_")
+
+
+def demo_ids_settings(synthesize: Mapping[str, Any] | None) -> DemoIds:
+    """``count`` and ``prefix`` of the ``synthesize`` block, checked."""
+    given = {k: v for k, v in (synthesize or {}).items() if k in DemoIds.__dataclass_fields__}
+    return from_mapping(DemoIds, given, "parameters_synthesize.yml", "synthesize")
+
+
 def demo_avatar_ids(params: dict[str, Any]) -> list[str]:
-    """Ids of the demo avatars ``synthesize`` writes: ``<prefix><index:02d>``."""
-    synth = params.get("synthesize") or {}
-    count, prefix = int(synth.get("count", 0)), str(synth.get("prefix", "demo_"))
-    return [f"{prefix}{i:02d}" for i in range(count)]
+    """Ids of the demo avatars ``synthesize`` writes: ``<prefix><index:02d>`` (none without a ``synthesize`` block)."""
+    if params.get("synthesize") is None:
+        return []
+    ids = demo_ids_settings(params["synthesize"])
+    return [f"{ids.prefix}{i:02d}" for i in range(ids.count)]
 
 
 def configured_avatar_ids(params: dict[str, Any]) -> list[str]:

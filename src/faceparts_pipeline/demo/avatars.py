@@ -7,7 +7,9 @@ surface. Everything is drawn from one seeded generator, so a seed gives the same
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -18,6 +20,7 @@ from faceparts_pipeline.demo import head_mesh as hm
 from faceparts_pipeline.demo.motion import deform, motion_sequence, skin_weights
 from faceparts_pipeline.demo.regions import face_regions
 from faceparts_pipeline.globalize import face_frames
+from faceparts_pipeline.parameters import from_mapping, setting
 from faceparts_pipeline.rig import Rig
 
 # One look per demo avatar. Hair contrasts with skin and clothing with both: the method groups
@@ -54,6 +57,22 @@ GROUND_TRUTH_PARTS = [
     "beard",
     "mustache",
 ]
+
+
+@dataclass(frozen=True)
+class DemoSettings:
+    """What the ``synthesize`` block says of each demo avatar (``count`` and ``prefix``, which the pipelines' structure
+    depends on, are :class:`faceparts_pipeline.project_config.DemoIds`)."""
+
+    gaussians_per_avatar: int = setting(50000, ge=1)
+    timesteps: int = setting(24, ge=1)  # frames of the rig's motion
+    seed: int = setting(7)
+
+
+def demo_settings(synthesize: Mapping[str, Any] | None) -> DemoSettings:
+    """The ``synthesize`` block as :class:`DemoSettings` (its ``count`` and ``prefix`` left to the pipelines' structure)."""
+    given = {k: v for k, v in (synthesize or {}).items() if k not in ("count", "prefix")}
+    return from_mapping(DemoSettings, given, "parameters_synthesize.yml", "synthesize")
 
 
 @dataclass(frozen=True)

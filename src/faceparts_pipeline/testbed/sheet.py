@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -11,24 +11,32 @@ import pandas as pd
 from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
+from faceparts_pipeline.parameters import code_only, setting
 from faceparts_pipeline.render.framing import framed_views, head_frame
 from faceparts_pipeline.render.pictures import avatar_splats, contact_sheet
 from faceparts_pipeline.render.renderer import render
 from faceparts_pipeline.rig import Rig
 
-DEFAULT_VIEWS: dict[str, tuple[float, float]] = {"front": (0.0, -5.0), "three_quarter": (35.0, -10.0)}
+
+@dataclass(frozen=True)
+class SheetSettings:
+    """``testbed.sheet``: one front and one three-quarter render per variant (the project's CPU renderer)."""
+
+    image_size: int = setting(256, ge=1)
+    distance: float = setting(2.0, gt=0)  # head sizes from the head's centre
+    views: dict[str, tuple[float, float]] = setting(
+        {"front": (0.0, -5.0), "three_quarter": (35.0, -10.0)}, check=bool, expected="{name: [yaw, pitch]}, at least one"
+    )
+    # aimed this many head sizes below the head's centre, so a beard that runs down the throat is in the picture
+    lower: float = code_only(0.12)
 
 
-def variant_views(table: pd.DataFrame, rig: Rig | None, params: Mapping[str, Any]) -> list[np.ndarray]:
-    """The neutral head from the sheet's views (``views`` ``{name: [yaw, pitch]}``, ``image_size``, ``distance`` in
-    head sizes), framed on the head's own frame, as uint8 RGB."""
+def variant_views(table: pd.DataFrame, rig: Rig | None, settings: SheetSettings) -> list[np.ndarray]:
+    """The neutral head from the sheet's views, framed on the head's own frame, as uint8 RGB."""
     rigged = gt.BINDING in table.columns and rig is not None
     frame = head_frame(rig if rigged else None, table)
-    # aimed a little below the head's centre, so a beard that runs down the throat is in the picture
-    frame = replace(frame, centre=frame.centre - float(params.get("lower", 0.12)) * frame.size * frame.up)
-    cameras = framed_views(
-        frame, params.get("views") or DEFAULT_VIEWS, int(params.get("image_size", 256)), float(params.get("distance", 2.0))
-    )
+    frame = replace(frame, centre=frame.centre - settings.lower * frame.size * frame.up)
+    cameras = framed_views(frame, settings.views, settings.image_size, settings.distance)
     splats = avatar_splats(table, rig if rigged else None, rig.neutral_timestep if rigged else 0)
     return [render(splats, camera).to_uint8() for camera in cameras.values()]
 

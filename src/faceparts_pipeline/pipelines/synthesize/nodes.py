@@ -9,8 +9,8 @@ import pandas as pd
 from PIL import Image as PILImage
 
 from faceparts_pipeline import gaussian_table as gt
-from faceparts_pipeline.demo.avatars import synthesize_avatar
-from faceparts_pipeline.render.framing import animation_camera, cameras_from_params
+from faceparts_pipeline.demo.avatars import demo_settings, synthesize_avatar
+from faceparts_pipeline.render.framing import animation_camera, cameras_from_params, render_settings
 from faceparts_pipeline.render.pictures import animation_frames, avatar_sheets, spread_timesteps
 from faceparts_pipeline.rig import Rig
 
@@ -19,12 +19,9 @@ log = logging.getLogger(__name__)
 
 def synthesize_demo_avatar(params: dict[str, Any], *, avatar_id: str, index: int) -> tuple[pd.DataFrame, Rig, pd.DataFrame]:
     """Generate one demo avatar: its Gaussians (bound to the rig), its rig and its true parts."""
+    settings = demo_settings(params)
     avatar = synthesize_avatar(
-        avatar_id,
-        index,
-        num_gaussians=int(params["gaussians_per_avatar"]),
-        num_timesteps=int(params["timesteps"]),
-        seed=int(params["seed"]),
+        avatar_id, index, num_gaussians=settings.gaussians_per_avatar, num_timesteps=settings.timesteps, seed=settings.seed
     )
     counts = avatar.ground_truth["part"].value_counts()
     log.info(
@@ -45,17 +42,16 @@ def draw_demo_avatar(
 ) -> tuple[PILImage.Image, PILImage.Image, list[PILImage.Image]]:
     """Contact sheet, ground-truth part sheet with legend, and the rig's motion as an animation."""
     avatar = gaussians.attrs.get(gt.ATTR_AVATAR, "")
-    timesteps = spread_timesteps(rig.num_timesteps, int(params["sheet_timesteps"]))
+    settings = render_settings(params)
+    timesteps = spread_timesteps(rig.num_timesteps, settings.sheet_timesteps)
     sheet, parts = avatar_sheets(
         gaussians,
         rig,
-        cameras_from_params(rig, gaussians, params),
+        cameras_from_params(rig, gaussians, settings),
         timesteps,
         labels=ground_truth["part"].astype(str).to_numpy(),
         title=avatar,
     )
-    frames = animation_frames(gaussians, rig, animation_camera(rig, gaussians, params), caption=avatar)
-    log.info(
-        "%s: drew %d x %d contact sheets and a %d-frame animation", avatar, len(timesteps), len(params["views"]), len(frames)
-    )
+    frames = animation_frames(gaussians, rig, animation_camera(rig, gaussians, settings), caption=avatar)
+    log.info("%s: drew %d x %d contact sheets and a %d-frame animation", avatar, len(timesteps), len(settings.views), len(frames))
     return sheet, parts, frames

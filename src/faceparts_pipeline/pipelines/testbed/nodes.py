@@ -13,7 +13,8 @@ from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.rig import Rig
 from faceparts_pipeline.testbed import find_face_landmarks, grow_styles, parse_variant, variant_name, variant_seed
 from faceparts_pipeline.testbed.grow import truth_labels
-from faceparts_pipeline.testbed.sheet import DEFAULT_VIEWS, catalogue_sheet, variant_views
+from faceparts_pipeline.testbed.settings import testbed_settings
+from faceparts_pipeline.testbed.sheet import catalogue_sheet, variant_views
 
 log = logging.getLogger(__name__)
 AS_IS = "(as it is)"
@@ -47,7 +48,8 @@ def grow_variant(
     style_name = "+".join(s.name for s in styles)
     name = variant_name(head, styles, colour)
     colour = colour or styles[0].colour
-    seed = int(params["seed"])
+    settings = testbed_settings(params)
+    seed = settings.seed
     points = landmarks.sort_values("landmark")[["x", "y", "z"]].to_numpy(np.float64)
     seeds = [variant_seed(seed, head, s.name, colour) for s in styles]
     grown = grow_styles(point_cloud, rig, ground_truth, points, styles, colour, seeds)
@@ -64,7 +66,7 @@ def grow_variant(
         "labelled": grown.counts,
         "parts": {k: int(v) for k, v in grown.truth["part"].value_counts().sort_index().items()},
         "row": spec,
-        "images": variant_views(table, rig, params.get("sheet") or {}),
+        "images": variant_views(table, rig, settings.sheet),
     }
     return table, rig, grown.truth, card
 
@@ -80,17 +82,17 @@ def head_card(
         "head": head,
         "row": AS_IS,
         "parts": {str(k): int(v) for k, v in parts.items()},
-        "images": variant_views(point_cloud, rig, params.get("sheet") or {}),
+        "images": variant_views(point_cloud, rig, testbed_settings(params).sheet),
     }
 
 
 def draw_catalogue(params: dict[str, Any], *cards: dict[str, Any]) -> tuple[PILImage.Image, dict[str, Any]]:
     """The contact sheet of every variant and the catalogue's summary (variant -> head, style, colour, seed, counts)."""
     heads = list(dict.fromkeys(card["head"] for card in cards))
-    views = list((params.get("sheet") or {}).get("views") or DEFAULT_VIEWS)
-    sheet = catalogue_sheet(cards, heads, views, f"testbed: facial-hair catalogue, seed {params['seed']}")
+    settings = testbed_settings(params)
+    sheet = catalogue_sheet(cards, heads, list(settings.sheet.views), f"testbed: facial-hair catalogue, seed {settings.seed}")
     summary = {
-        "seed": int(params["seed"]),
+        "seed": settings.seed,
         "heads": {c["head"]: {"parts": c["parts"]} for c in cards if c["row"] == AS_IS},
         "variants": {
             c["variant"]: {k: v for k, v in c.items() if k not in ("images", "row", "variant")}
