@@ -56,8 +56,9 @@ def _field(
     lt: float | None,
     check: Callable[[Any], bool] | None,
     expected: str | None,
+    run: bool = False,
 ) -> Any:
-    metadata = {CODE_ONLY: code, "bounds": (ge, gt, le, lt), "check": check, "expected": expected}
+    metadata = {CODE_ONLY: code, RUN_LIST: run, "bounds": (ge, gt, le, lt), "check": check, "expected": expected}
     if isinstance(default, dict | list) or dataclasses.is_dataclass(default):
         value = default
         return dataclasses.field(default_factory=lambda: _copy(value), metadata=metadata)
@@ -104,9 +105,7 @@ def code_only(
 def run_list(default: Any = None, *, check: Callable[[Any], bool] | None = None, expected: str | None = None) -> Any:
     """A field listing what the project runs (its avatars, transfers, sweep variants): the YAML holds the project's
     list, the code's default is none (``default``), so it is the one kind of field whose YAML value differs."""
-    field = _field(default, code=False, ge=None, gt=None, le=None, lt=None, check=check, expected=expected)
-    field.metadata = types.MappingProxyType({**field.metadata, RUN_LIST: True})
-    return field
+    return _field(default, code=False, ge=None, gt=None, le=None, lt=None, check=check, expected=expected, run=True)
 
 
 def is_run_list(field: dataclasses.Field) -> bool:
