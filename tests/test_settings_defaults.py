@@ -97,3 +97,12 @@ def test_a_disagreement_is_found():
     assert any(p.startswith("f.yml: render.views: a setting the YAML does not show") for p in problems)
     code = _disagreements(SegmentSettings, {"split": {"min_size": 3}}, "f.yml", "segment")
     assert "f.yml: segment.split.min_size: the YAML shows it, yet it is declared code_only" in code
+
+
+@pytest.mark.parametrize("env", sorted(p.name for p in CONF.parent.iterdir() if p.is_dir() and p.name not in ("base", "local")))
+def test_every_environment_parses(env):
+    """The configuration environments (conf/realheads, conf/testbed) replace whole blocks: each still parses."""
+    for path in sorted((CONF.parent / env).glob("parameters*.yml")):
+        for name, block in (yaml.safe_load(path.read_text()) or {}).items():
+            if name in BLOCKS:
+                BLOCKS[name][1](block)

@@ -21,7 +21,7 @@ TINY = {
         "distance": 3.2,
         "views": {"front": [0.0, 0.0], "side": [90.0, 0.0]},
         "sheet_timesteps": 2,
-        "animation": {"image_size": 40, "view": [25.0, 5.0], "fps": 8},
+        "animation": {"image_size": 40, "view": [25.0, 5.0]},
     },
 }
 TINY_SWEEP = {
