@@ -15,6 +15,9 @@ parameters of the pipeline tests, so the commands themselves stay as written.
 - ``jupyter execute notebooks/...`` runs the notebook in the copy (after the pipelines it reads) with the
   installed ``jupyter`` and checks the executed copy it writes;
 - ``python3 -m venv .venv`` runs as written, in the copy;
+- ``KEDRO_ENV=realheads|testbed kedro run ...`` (the LAM heads) and ``python benchmarks/<name>.py`` are
+  *checked*, not run (:func:`check_env_run`, :func:`check_benchmark`: the copy has no LAM heads, and a
+  benchmark measures for minutes);
 - ``pip install ...`` is *checked*, not run: it would change the environment this suite runs in, and
   PyTorch's wheel indexes need the network. Every extra it names must be in ``pyproject.toml``, every
   requirements file in the repository, every bare package a dependency of ``pyproject.toml``, and an
@@ -296,6 +299,37 @@ def check_pip(words: list[str], project: Path) -> None:
         assert [w for w in words[2:] if not w.startswith("-") and w != index] == ["torch"], "an --index-url is for torch alone"
 
 
+REAL_HEAD_ENVS = ("realheads", "testbed")  # conf environments of the LAM heads, which the copy does not hold
+
+
+def check_env_run(words: list[str], project: Path) -> None:
+    """``KEDRO_ENV=<env> kedro run --pipelines=<names> ...`` on the real heads: *checked*, not run (the copy holds no
+    LAM heads, and on them a run takes minutes to hours; tests/pipelines/test_real_heads.py and tests/testbed run
+    them): the environment exists, the project's registry builds under it (its avatars parsed through the settings
+    dataclasses), and every pipeline named is in it."""
+    env = words[0].split("=", 1)[1]
+    assert words[1:3] == ["kedro", "run"], f"{shlex.join(words)}: expected KEDRO_ENV=<env> kedro run ..."
+    assert env in REAL_HEAD_ENVS and (project / "conf" / env).is_dir(), f"{shlex.join(words)}: no conf/{env} environment"
+    command = [str(VENV / "bin" / "kedro"), "registry", "list"]
+    environ = {**os.environ, "KEDRO_ENV": env, "KEDRO_DISABLE_TELEMETRY": "true"}
+    done = subprocess.run(command, cwd=project, capture_output=True, text=True, env=environ, check=False, timeout=RUN_TIMEOUT_S)
+    assert done.returncode == 0, f"KEDRO_ENV={env} kedro registry list failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    listed = set(re.findall(r"^- (\S+)$", done.stdout, flags=re.MULTILINE))
+    named = [n for w in words if w.startswith("--pipelines=") for n in w.split("=", 1)[1].split(",")]
+    assert named and set(named) <= listed, f"{shlex.join(words)}: pipelines {named}, the registry has {sorted(listed)}"
+
+
+def check_benchmark(words: list[str], project: Path) -> None:
+    """``python benchmarks/<name>.py [options]``: *checked*, not run (a benchmark takes minutes and measures; it
+    is not a test): the script exists, its ``--help`` runs, and every option shown is one it takes."""
+    script = PROJECT_ROOT / words[1]
+    assert script.parent == PROJECT_ROOT / "benchmarks" and script.is_file(), f"{shlex.join(words)}: no such benchmark"
+    done = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, check=False, timeout=300)
+    assert done.returncode == 0, f"{words[1]} --help failed:\n{done.stderr[-3000:]}"
+    options = [w.split("=", 1)[0] for w in words[2:] if w.startswith("--")]
+    assert all(o in done.stdout for o in options), f"{shlex.join(words)}: {words[1]} --help names none of {options}"
+
+
 def environment(words: list[str], project: Path) -> None:
     """``source .venv/bin/activate``: the test already runs in the project's venv."""
     assert words[1:] == [".venv/bin/activate"], words
@@ -314,6 +348,8 @@ FORMS: dict[tuple[str, ...], Callable[[list[str], Path], None]] = {
     ("jupyter", "execute"): run_notebook,
     ("python3", "-m", "venv"): create_venv,
     ("pip",): check_pip,
+    ("python",): check_benchmark,
+    **{(f"KEDRO_ENV={env}",): check_env_run for env in REAL_HEAD_ENVS},
 }
 DONE: dict[tuple[str, ...], str | None] = {}  # command run -> None, or why it failed
 
@@ -348,6 +384,8 @@ def readme_project(tmp_path_factory) -> Path:
         shutil.copy(PROJECT_ROOT / name, root)
     (root / "src").mkdir()  # the package itself is the installed one
     shutil.copytree(PROJECT_ROOT / "conf" / "base", root / "conf" / "base")
+    for env in REAL_HEAD_ENVS:  # only checked here (check_env_run): the copy has no LAM heads
+        shutil.copytree(PROJECT_ROOT / "conf" / env, root / "conf" / env)
     shutil.copytree(PROJECT_ROOT / "notebooks", root / "notebooks")
     (root / "js").mkdir()  # what the Makefile's js target reads (make -n test names it)
     for name in ("package.json", "package-lock.json"):
