@@ -2,8 +2,9 @@
 #   KEDRO_ENV=testbed kedro run --pipelines=testbed    # grows every variant, writes the catalogue sheet
 #   KEDRO_ENV=testbed kedro run --pipelines=segment    # segments (and scores) every variant
 # (KEDRO_ENV rather than --env: the avatar namespaces are built before Kedro reads --env.)
-# `testbed` replaces base's block whole (Kedro merges top-level keys), so every key is here; `avatars` is every
-# variant the block makes (tests/testbed checks that the two lists agree).
+#   KEDRO_ENV=testbed faceparts-pipeline swap --source lam_p2-1__goatee_long --segments beard --target lam_nyx
+# `testbed` replaces base's block whole (Kedro merges top-level keys), so every key is here; `avatars` is the heads
+# as they are, then every variant the block makes (tests/testbed checks that the lists agree).
 testbed:
   heads: [lam_nyx, lam_p2-1]
   seed: 25
@@ -35,6 +36,8 @@ testbed:
     views: {front: [0.0, -5.0], three_quarter: [35.0, -10.0]}
 
 avatars:
+  - lam_nyx
+  - lam_p2-1
   - lam_nyx__full_beard
   - lam_nyx__full_beard_brown
   - lam_nyx__full_beard_blond

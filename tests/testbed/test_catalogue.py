@@ -34,5 +34,6 @@ def test_bad_catalogue_entries_name_what_was_expected():
 def test_the_testbed_environment_segments_every_variant_it_grows():
     conf = yaml.safe_load((PROJECT_ROOT / "conf" / "testbed" / "parameters.yml").read_text())
     base = yaml.safe_load((PROJECT_ROOT / "conf" / "base" / "parameters_testbed.yml").read_text())["testbed"]
-    assert conf["avatars"] == variant_ids(conf["testbed"]["heads"], conf["testbed"]["variants"])
+    heads = conf["testbed"]["heads"]  # the heads as they are (a swap's target), then the variants
+    assert conf["avatars"] == [*heads, *variant_ids(heads, conf["testbed"]["variants"])]
     assert conf["testbed"]["variants"] == base["variants"]  # the environment grows the base catalogue
