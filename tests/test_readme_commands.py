@@ -472,3 +472,40 @@ def test_a_rerun_with_another_n_keeps_the_first_pictures(project):
     assert all(c["names"] == ["clothing", "hair"] for c in checks)  # both segments went over
     assert checks[0]["removed"] > checks[1]["removed"] == 0  # n = 1000 keeps every target Gaussian
     assert (models / "point_cloud.ply" / first / "point_cloud.ply").exists()  # the pictures' version is the model output's
+
+
+# --- commands shown as ```text: run by the tests named here, not by this one ----------------------------
+# A ```text block shows commands that need what this copy cannot hold (other hosts, the LAM heads, a browser
+# by hand); each line's form names the test that runs it, and that test must still say so.
+SHOWN_ELSEWHERE = {
+    "dask scheduler": ("tests/runners/dask_cases.py", "LocalCluster("),  # a LocalCluster stands in for the hosts
+    "dask worker": ("tests/runners/dask_cases.py", "LocalCluster("),
+    "DASK_SCHEDULER_ADDRESS=": ("tests/runners/dask_cases.py", "address=cluster.scheduler_address"),
+    "kedro run --pipelines=segment --runner=faceparts_pipeline.runners.DaskRunner --runner-params address=": (
+        "tests/runners/dask_cases.py",
+        "address=cluster.scheduler_address",
+    ),
+    "faceparts-pipeline export": ("tests/pipelines/test_lam_export.py", '"export"'),
+    "mkdir -p /tmp/lam_view": ("tests/lam/test_lam_renderer.py", "lam_renderer_page.html"),
+    "cp ": ("tests/lam/test_lam_renderer.py", "lam_renderer_page.html"),
+    "python3 -m http.server": ("tests/lam/test_lam_renderer.py", "http.server"),
+    "js/node_modules/.bin/splat-transform": ("tests/test_splat_tools.py", "splat-transform"),
+    "'PYTHONPATH=$PWD/src' .venv/bin/python -m pytest": (".ci/run", "make test"),  # the suite itself
+}
+
+
+def text_commands(text: str) -> list[str]:
+    """The lines of the ```text blocks that are commands (not comments, not output)."""
+    lines: list[str] = []
+    for block in re.findall(r"^```text[ \t]*\n(.*?)^```", text, flags=re.MULTILINE | re.DOTALL):
+        lines += [line.strip() for line in block.replace("\\\n", " ").splitlines() if line.strip() and line[0] != "#"]
+    return [shlex.join(shlex.split(line, comments=True)) for line in lines]
+
+
+@pytest.mark.parametrize("doc", [README, *DOCS], ids=lambda p: p.name)
+def test_every_command_shown_as_text_is_run_by_a_named_test(doc):
+    for line in text_commands(doc.read_text()):
+        forms = [form for form in SHOWN_ELSEWHERE if line.startswith(form)]
+        assert forms, f"{doc.name}: {line!r} shown as text, run by no test: show it as ```bash or add it to SHOWN_ELSEWHERE"
+        path, says = SHOWN_ELSEWHERE[forms[0]]
+        assert says in (PROJECT_ROOT / path).read_text(), f"{doc.name}: {line!r}: {path} no longer contains {says!r}"
