@@ -33,6 +33,7 @@ from faceparts_pipeline.datasets import AvatarPLYDataset, RigDataset
 from faceparts_pipeline.demo.avatars import synthesize_avatar
 from faceparts_pipeline.viewer import start
 from faceparts_pipeline.viewer.browser import chromium_page, open_viewer, screenshot, select_option, settled, wait_for
+from faceparts_pipeline.viewer.server import LABEL
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAD = (slice(150, 650), slice(230, 630))  # the head's part of a 1280x800 page (left of the GUI panel)
@@ -84,7 +85,7 @@ def measure(project: Path, ids: list[str], repeats: int) -> list[dict]:
         with chromium_page() as page:
             t0 = time.perf_counter()
             page.goto(f"http://127.0.0.1:{port}")
-            page.get_by_text("Connected").first.wait_for(timeout=120_000)
+            page.get_by_text(LABEL, exact=True).first.wait_for(timeout=120_000)  # sent over the websocket
             blank = np.full_like(screenshot(page), 255)
             wait_for(lambda: differs(screenshot(page), blank), timeout_s=300)
             first_s = time.perf_counter() - t0

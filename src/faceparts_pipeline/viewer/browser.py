@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from faceparts_pipeline.viewer.server import LABEL
+
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 SWIFTSHADER_FLAGS = ("--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist")
 
@@ -68,10 +70,14 @@ def screenshot(page) -> np.ndarray:
     return np.asarray(Image.open(BytesIO(page.screenshot())).convert("RGB"))
 
 
-def open_viewer(page, url: str, timeout_s: float = 180.0) -> None:
-    """Load the viewer and wait until it is connected, then close viser's "software WebGL" notice."""
+def open_viewer(page, url: str, timeout_s: float = 180.0, ready_text: str = LABEL) -> None:
+    """Load the viewer and wait until it is connected, then close viser's "software WebGL" notice.
+
+    Connected means the panel shows ``ready_text`` (the server's label, :data:`viewer.server.LABEL`): the
+    server sends it over the websocket, whereas viser's own "Connected" text is shown only without a label.
+    """
     page.goto(url)
-    page.get_by_text("Connected", exact=False).first.wait_for(timeout=timeout_s * 1000)
+    page.get_by_text(ready_text, exact=True).first.wait_for(timeout=timeout_s * 1000)
     for button in page.locator(".mantine-Notification-closeButton").all():
         button.click()
 

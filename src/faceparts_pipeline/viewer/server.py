@@ -15,6 +15,9 @@ from faceparts_pipeline.viewer.catalog import ProjectCatalog, ViewerError
 log = logging.getLogger(__name__)
 
 
+LABEL = "faceparts-pipeline viewer"  # the GUI panel title: sent over the websocket (browser.open_viewer waits for it)
+
+
 def check_port(host: str, port: int) -> None:
     """Fail with a clear message when ``host:port`` cannot be bound (viser itself would silently take the next port)."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
@@ -37,7 +40,7 @@ def start(
     catalog = ProjectCatalog(project_path, env)
     if avatar is not None:
         catalog.check_avatar(avatar)  # before the server starts: a typo fails at once
-    server = viser.ViserServer(host=host, port=port, label="faceparts-pipeline viewer", verbose=False)
+    server = viser.ViserServer(host=host, port=port, label=LABEL, verbose=False)
     try:
         app = ViewerApp(server, catalog, avatar)
     except BaseException:
