@@ -10,7 +10,7 @@ from faceparts_pipeline.demo.avatars import synthesize_avatar
 from faceparts_pipeline.errors import AvatarInputError
 from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, transplant_rig
+from faceparts_pipeline.swap.transfer import check_topology, landing_fraction, merge_segment, same_region_fraction, transplant_rig
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +66,14 @@ def test_merged_avatar_follows_the_target_rig(pair):
     still = globalize(result.merged, target.rig, 0).iloc[result.transferred][gt.POSITION].to_numpy()
     assert np.abs(moved - still).max() > 1e-3  # and it moves with the jaw and head
     assert landing_fraction(segment[gt.BINDING].to_numpy(), target.rig, ["beard_zone"]) > 0.99
+
+
+def test_same_region_fraction_counts_faces_whose_region_agrees_on_both_heads():
+    source = np.array(["beard_zone", "left_cheek", "neck", "lips"], dtype=object)
+    target = np.array(["beard_zone", "beard_zone", "neck", "mustache_zone"], dtype=object)
+    assert same_region_fraction(np.array([0, 0, 1, 2]), source, target) == 0.75  # face 1 is cheek on one, zone on the other
+    assert same_region_fraction(np.array([3]), source, target) == 0.0
+    assert same_region_fraction(np.array([], dtype=np.int64), source, target) == 0.0
 
 
 def test_mismatched_topology_is_refused_naming_both(pair):

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.rig import Rig
-from faceparts_pipeline.swap.transfer import TransferResult, landing_fraction
+from faceparts_pipeline.swap.transfer import TransferResult, landing_fraction, same_region_fraction
 
 
 def regions_by_part(semantic_regions: dict[str, str]) -> dict[str, list[str]]:
@@ -24,8 +26,12 @@ def transfer_check(
     target: Rig,
     part_regions: dict[str, list[str]],
     version: str,
+    face_regions: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> dict[str, Any]:
-    """One transfer's settings and counts, and the share of its Gaussians bound to the target's regions for its parts.
+    """One transfer's settings and counts, the share of its Gaussians bound to the target's regions for its parts
+    (``landing_fraction``: the zones) and, given ``face_regions`` (the source's and the target's region per face), the
+    share that lands in the same region as on the source (``same_region_fraction``: a beard over the cheeks on the
+    source lands on the target's cheeks).
 
     ``target`` is the target's rig with its (rig or landmark) regions; without regions for the parts the
     check says so in ``landing_note`` instead of a fraction.
@@ -44,6 +50,7 @@ def transfer_check(
         "dimmed": int(result.changes["dimmed"].sum()),
         "expected_regions": expected,
         "landing_fraction": landing_fraction(binding, target, expected) if expected else None,
+        "same_region_fraction": same_region_fraction(binding, *face_regions) if face_regions is not None else None,
         "hair_transplant": bool(transfer["hair_transplant"]),
         "n": int(transfer["n"]),
         "o": float(transfer["o"]),
@@ -60,4 +67,6 @@ def describe_check(check: dict[str, Any]) -> str:
     """The check in one log line: counts, and where the Gaussians landed."""
     expected = check["expected_regions"]
     landing = f"{100 * check['landing_fraction']:.1f}% land in {expected}" if expected else check["landing_note"]
+    if check.get("same_region_fraction") is not None:
+        landing += f", {100 * check['same_region_fraction']:.1f}% in the region they sat in on the source"
     return f"{check['transferred']} Gaussians in, {check['removed']} removed, {check['dimmed']} dimmed; {landing}"

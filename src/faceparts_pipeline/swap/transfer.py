@@ -150,6 +150,15 @@ def transplant_rig(source: Rig, target: Rig, faces: np.ndarray) -> Rig:
     )
 
 
+def same_region_fraction(binding: np.ndarray, source_labels: np.ndarray, target_labels: np.ndarray) -> float:
+    """Share of transferred Gaussians whose face lies in the same region on the target as on the source, each head's
+    regions found from its own landmarks: a part lands where it sat on the source, however far past its zone it grows."""
+    binding = np.asarray(binding, dtype=np.int64)
+    if not len(binding):
+        return 0.0
+    return float((np.asarray(source_labels, dtype=object)[binding] == np.asarray(target_labels, dtype=object)[binding]).mean())
+
+
 def landing_fraction(binding: np.ndarray, rig: Rig, regions: list[str]) -> float:
     """Share of transferred Gaussians bound to a face of the expected target regions."""
     expected = np.concatenate([rig.regions.get(r, np.empty(0, np.int64)) for r in regions]) if regions else np.empty(0)

@@ -32,6 +32,11 @@ def test_swap_transplants_a_beard_and_writes_every_output(project, run_pipeline)
     assert len(merged) == len(target) - check["removed"] + check["transferred"]
     landed = np.isin(merged[gt.BINDING].to_numpy()[-check["transferred"] :], rig.regions["beard_zone"]).mean()
     assert check["landing_fraction"] == landed > 0.5  # most of the (tiny, coarse) beard lands in the beard zone
+    with KedroSession.create(project_path=project) as session:  # each head's own landmark regions, per face
+        faces = {a: session.load_context().catalog.load(f"{a}.regions")["region"].to_numpy() for a in ("tiny_00", "tiny_01")}
+    bound = merged[gt.BINDING].to_numpy()[-check["transferred"] :]
+    same = (faces["tiny_00"][bound] == faces["tiny_01"][bound]).mean()
+    assert check["same_region_fraction"] == same > 0.8  # it lands in the regions it sat in on the source
     world = globalize(merged, rig, 2)  # an ordinary rigged avatar: it animates with the target's rig
     assert np.isfinite(world[gt.POSITION].to_numpy()).all()
     assert gt.BINDING not in AvatarPLYDataset(filepath=str(out / "global.ply"), version=latest).load().columns

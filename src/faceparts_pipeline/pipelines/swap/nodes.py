@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from kedro.io.core import generate_timestamp
 from PIL import Image as PILImage
@@ -40,6 +41,7 @@ def prepare_source(
     plan: list[dict[str, Any]],
     point_cloud: pd.DataFrame,
     rig: Rig | None,
+    regions: pd.DataFrame,
     segments: pd.DataFrame,
     segment_gaussians: pd.DataFrame,
     render_params: dict[str, Any],
@@ -47,16 +49,24 @@ def prepare_source(
     avatar: str,
 ) -> dict[str, Any]:
     """What the planned transfers *from* ``avatar`` need of it: per transfer its chosen segments'
-    Gaussians and names, the neutral rig, and the "source" row of the before/after sheets."""
+    Gaussians and names, the neutral rig, the region of each of its faces, and the "source" row of the
+    before/after sheets."""
     mine = [t for t in plan if t["source"] == avatar]
     if not mine:
-        return {"rig": None, "transfers": {}, "source_row": None}
+        return {"rig": None, "transfers": {}, "source_row": None, "face_regions": None}
     transfers = {transfer["name"]: source_piece(transfer, segments, segment_gaussians, avatar) for transfer in mine}
     row = None
     if rig is not None:
         cams = list(cameras_from_params(rig, point_cloud, render_params).values())
         row = render_grid(lambda t: avatar_splats(point_cloud, rig, t), [rig.neutral_timestep], cams, desc=f"{avatar} source")
-    return {"rig": neutral_rig(rig), "transfers": transfers, "source_row": row}
+    face_regions = _face_regions(regions, avatar) if rig is not None else None
+    return {"rig": neutral_rig(rig), "transfers": transfers, "source_row": row, "face_regions": face_regions}
+
+
+def _face_regions(regions: pd.DataFrame, avatar: str) -> np.ndarray | None:
+    """The region of every face (the ``find_regions`` table of a rigged avatar; None for a per-Gaussian one)."""
+    found = result_from_table(regions, f"{avatar}.regions")
+    return found.labels if found.kind == "face" else None
 
 
 def transfer_onto(
@@ -87,12 +97,14 @@ def transfer_onto(
     part_regions = regions_by_part(from_mapping(SemanticSettings, semantic, PARAMS_FILE, "segment.semantic").regions)
     render = render_settings(render_params)
     regioned = rig_with_regions(rig, result_from_table(regions, f"{avatar}.regions")) if rig is not None else None
+    target_faces = _face_regions(regions, avatar) if rig is not None else None
     for transfer in mine:
         name, src = transfer["name"], by_source[transfer["source"]]
         piece = src["transfers"][name]
         result, edited_rig = edit_avatar(transfer, piece, src["rig"], point_cloud, rig)
         timestep = edited_rig.neutral_timestep if transfer.get("timestep") is None else int(transfer["timestep"])
-        check = transfer_check(transfer, piece, result, regioned, part_regions, version)
+        faces = None if src.get("face_regions") is None or target_faces is None else (src["face_regions"], target_faces)
+        check = transfer_check(transfer, piece, result, regioned, part_regions, version, faces)
         log.info("%s: %s", name, describe_check(check))
         sheet, animation = draw_transfer(transfer, result.merged, edited_rig, point_cloud, rig, src["source_row"], render)
         models = (result.merged, edited_rig, _global_table(result.merged, edited_rig, timestep), result.changes)

@@ -8,7 +8,7 @@ from faceparts_pipeline.pipelines.bind import bind
 from faceparts_pipeline.pipelines.swap import nodes
 from faceparts_pipeline.swap.plan import plan_transfers
 
-SOURCE_INPUTS = ("point_cloud", "rig", "segments", "segment_gaussians")
+SOURCE_INPUTS = ("point_cloud", "rig", "regions", "segments", "segment_gaussians")
 OUTPUTS = (
     "swap_point_clouds",
     "swap_rigs",
