@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from faceparts_pipeline.parameters import from_mapping
-from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, seen_colour
+from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, seen_colour, unlike_skin
+from faceparts_pipeline.segment.region_split import SplitSettings, split_parts
 
 SKIN_RGB = (0.85, 0.68, 0.58)
 HAIR_RGB = (0.12, 0.08, 0.06)
@@ -71,6 +72,15 @@ def test_a_clean_shaven_lip_and_faint_shading_name_no_mustache():
     assert (out_channels == channels).all()  # nothing grew
 
 
+def test_a_bald_clean_shaven_head_grows_nothing_and_its_skin_coloured_hair_is_no_hair():
+    positions, colours, regions, _ = _face(shaved=True)
+    regions[regions == "skin"] = "scalp"  # a bald scalp, skin-coloured, made the hair segment (channel 3)
+    channels, clusters = np.where(regions == "scalp", 3, 0).astype(np.int32), np.zeros(len(regions), dtype=np.int32)
+    named = {"hair": (3, 0), "lips": (0, 0)}  # no beard or mustache was seeded
+    out_channels, _, unlike = extend_parts(channels, clusters, named, positions, colours, np.ones(len(regions)), None, regions)
+    assert unlike == {"hair"} and (out_channels == channels).all()
+
+
 def test_looks_are_compared_as_shown_over_the_skin():
     skin = lab(np.array([SKIN_RGB]))[0]
     shown = seen_colour(np.array([HAIR_RGB, HAIR_RGB]), np.array([1.0, 0.0]), skin)
@@ -87,3 +97,21 @@ def test_grow_settings_name_the_parameter_and_what_was_expected():
         grow({"enabled": True, "contrast": -1})
     with pytest.raises(ValueError, match=r"segment.split.grow: expected keys among enabled, contrast, .*got \['radius'\]"):
         grow({"enabled": True, "radius": 3})
+
+
+def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_rule_took_none():
+    # a chin: nose and forehead skin, a blond beard (lighter and yellower than the skin), a pale chin, and lips
+    regions = np.array(["nose"] * 30 + ["forehead"] * 30 + ["beard_zone"] * 40 + ["lips"] * 20, dtype=object)
+    skin, blond, lips = (0.80, 0.62, 0.52), (0.92, 0.80, 0.45), (0.75, 0.35, 0.35)
+    colours = np.array([skin] * 60 + [blond] * 25 + [skin] * 15 + [lips] * 20)
+    seen = np.full(len(regions), 0.9)
+    looks = unlike_skin(colours, seen, regions, contrast=10.0)
+    assert looks[60:85].all() and not looks[85:].any() and not looks[:60].any()  # the beard only: not the skin, not lips
+    parts = np.where(regions == "beard_zone", "beard", np.where(regions == "lips", "lips", "skin")).astype(object)
+    channels, clusters = np.array([0] * 60 + [1] * 40 + [0] * 20), np.zeros(len(regions), dtype=int)
+    settings = SplitSettings(min_size=5, strand_darker=0.3, strand_min_opacity=0.0)
+    _, _, by_darkness = split_parts(channels, clusters, parts, {"beard"}, settings, colours)
+    assert "beard" not in by_darkness  # blond is not darker than the skin: the darker rule makes no beard
+    out_channels, out, named = split_parts(channels, clusters, parts, {"beard"}, settings, colours, looks_like_hair=looks)
+    beard = (out_channels == named["beard"][0]) & (out == named["beard"][1])
+    assert np.array_equal(np.flatnonzero(beard), np.arange(60, 85))  # the blond strands, and the pale chin stays skin

@@ -14,7 +14,7 @@ import numpy as np
 
 from faceparts_pipeline.segment.cluster import PARAMS_SOURCE as PARAMS_FILE
 from faceparts_pipeline.segment.cluster import cluster_channels
-from faceparts_pipeline.segment.hair_parts import extend_parts, tails_to_mustache
+from faceparts_pipeline.segment.hair_parts import extend_parts, tails_to_mustache, unlike_skin
 from faceparts_pipeline.segment.region_split import (
     fill_by_footprint,
     hair_by_regions,
@@ -80,7 +80,8 @@ def group_segments(
 ) -> Grouping:
     """Cluster as ``segment.dbscan`` says, then split along ``regions`` (a region per Gaussian) where
     ``segment.split.enabled``; ``segment.semantic`` maps regions to part names, ``colours`` (RGB per
-    Gaussian) let strand parts keep only hair darker than the skin (``split.strand_darker``), ``opacity`` (0..1) only
+    Gaussian) let the brows keep only hair darker than the skin (``split.strand_darker``) and, where the hair parts grow
+    (``split.grow``), the beard and mustache only what differs in look from the skin, ``opacity`` (0..1) only
     Gaussians opaque enough to be seen as hair (``split.strand_min_opacity``); ``shown`` (the largest share of each
     Gaussian a view round the head shows) lets the hair rule (``split.hair``) take the scalp's outside, and
     ``coverage_votes`` (:meth:`~faceparts_pipeline.render.visibility.AvatarViews.coverage_votes` of views of the
@@ -107,6 +108,7 @@ def group_segments(
             opacity,
             elongation=elongation if growing else None,
             min_elongation=semantic.min_elongation,
+            looks_like_hair=unlike_skin(colours, opacity, regions, grow.contrast) if growing else None,
         )
         if settings.hair.enabled and (np.asarray(regions).astype(str) == "scalp").any():
             named["hair"] = hair_segment_of(channel, cluster, regions)

@@ -38,7 +38,7 @@ class HairSettings:
     """``segment.split.grow``: what a part must look like, and how it grows."""
 
     enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
-    contrast: float = setting(10.0, gt=0)  # CIELAB units from the skin's look that a hair part, and its growth, must reach
+    contrast: float = setting(12.5, gt=0)  # CIELAB units from the skin's look that a hair part, and its growth, must reach
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
     neighbours: int = code_only(6, ge=1)  # each Gaussian is joined to this many nearest look-alikes ...
     reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings
@@ -83,6 +83,18 @@ def reference_looks(shows: np.ndarray, regions: np.ndarray) -> dict[str, np.ndar
     return {
         name: np.median(shows[np.isin(regions, z)], axis=0) for name, z in REFERENCE_ZONES.items() if np.isin(regions, z).any()
     }
+
+
+def unlike_skin(colours: np.ndarray, seen: np.ndarray, regions: np.ndarray, contrast: float) -> np.ndarray | None:
+    """Which Gaussians show, over the skin, at least ``contrast`` (CIELAB) from each of the skin's, clothing's and lips'
+    looks: what may be hair whatever its colour (dark, blond, grey or red). None where the head has no skin regions."""
+    regions = np.asarray(regions).astype(str)
+    skin = skin_look(colours, regions)
+    if skin is None:
+        return None
+    shows = seen_colour(colours, seen, skin)
+    references = reference_looks(shows, regions)
+    return np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0) >= contrast
 
 
 def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -150,7 +162,7 @@ def extend_parts(
     the part's than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
     they reach by nearest part along the reach graph (so a drooping mustache meeting a goatee splits where they meet);
     they take from the lips and from the hair off the scalp (a mustache over the lip, a thick brow clustered into the
-    hairline), never from the eyes or another facial-hair part. A hair part (the hair too) whose Gaussians lie, by
+    hairline), never from the eyes or another facial-hair part. A grown part or the hair whose Gaussians lie, by
     their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the skin's look is returned among the
     unlike ones: shading or a bald scalp, not hair.
     """
@@ -185,7 +197,12 @@ def extend_parts(
     hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
     # a part's look: the median of what its Gaussians show, each counted by how much it is seen (a hidden one barely)
     core = {p: weighted_median(shows[member_of[p]], weight[member_of[p]]) for p in hair_parts}
-    unlike = {p for p in hair_parts if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < settings.contrast}
+    # the parts that grow and the hair are judged by their look; the brows are not grown, and keep their own rules
+    # (strand_darker, fill-in): judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
+    judged = [p for p in hair_parts if p in grown or p == "hair"]
+    unlike = {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < settings.contrast}
+    if not grown:  # no beard or mustache seeded (a clean-shaven head): nothing grows, the unlike parts are still named
+        return channels, clusters, unlike
     distance = np.full((len(grown), len(positions)), np.inf)
     for i, p in enumerate(grown):
         if p in unlike:

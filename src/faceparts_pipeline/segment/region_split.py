@@ -84,8 +84,9 @@ class SplitSettings:
     parts: tuple[str, ...] = setting(
         ("left_eyebrow", "right_eyebrow", "left_eye", "right_eye", "lips", "mustache", "beard", "clothing")
     )
-    # given colours: a strand part takes only Gaussians darker than the skin by this share of its luminance
-    # (hair is darker than the skin it grows on; None: no colour rule)
+    # given colours: a strand part takes only Gaussians darker than the skin by this share of its luminance (brows are
+    # darker than the skin they grow on; None: no colour rule); where the hair parts grow, beard and mustache take what
+    # differs in look from the skin by grow.contrast instead (hair_parts.unlike_skin)
     strand_darker: float | None = setting(0.3, ge=0, lt=1)
     # given opacities: a strand part takes only Gaussians at least this opaque (0: all). LAM heads draw ink lines and
     # the shading round brows and a goatee with faint dark Gaussians that a person does not see as hair
@@ -138,6 +139,7 @@ def split_parts(
     exclude: np.ndarray | None = None,
     elongation: np.ndarray | None = None,
     min_elongation: float = 2.0,
+    looks_like_hair: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[int, int]]]:
     """New ``(channel, cluster)`` per Gaussian and the ``(channel, cluster)`` of each part made: each split part's
     region becomes one segment of its own.
@@ -149,6 +151,9 @@ def split_parts(
     ``opacity`` (0..1 per Gaussian), they keep only those at least ``settings.strand_min_opacity`` opaque.
     ``exclude`` marks Gaussians no region part takes. Given ``elongation`` (longest / second axis per Gaussian), a
     strand splat (>= ``min_elongation``) may come from the skin's channel too: drawn hair is hair whatever its channel.
+    Given ``looks_like_hair`` (:func:`~faceparts_pipeline.segment.hair_parts.unlike_skin`), the parts that grow on
+    (``settings.grow.parts``: beard, mustache) take only those Gaussians in place of the darker rule: a blond or grey
+    beard is lighter than the skin, or about as light, and differs from it all the same.
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
@@ -165,7 +170,10 @@ def split_parts(
             take &= ~exclude
         if part in strand_parts and skin is not None:  # not the skin's channel, unless drawn as a strand
             take &= (channels != skin) if elongation is None else (channels != skin) | (elongation >= min_elongation)
-        if part in strand_parts and dark is not None:
+        by_look = looks_like_hair is not None and part in settings.grow.parts
+        if part in strand_parts and by_look:
+            take &= looks_like_hair
+        elif part in strand_parts and dark is not None:
             take &= dark
         if part in strand_parts and opacity is not None and settings.strand_min_opacity > 0 and len(opacity) == len(parts):
             take &= np.asarray(opacity) >= settings.strand_min_opacity
