@@ -61,6 +61,23 @@ def test_a_mustache_that_droops_out_of_its_zone_stays_one_part_and_leaves_the_li
     assert ((out_channels == 2) == (regions == "lips")).all()  # lips stay lips
 
 
+def test_a_full_beards_cheeks_stay_beard_beside_the_mustache_ends():
+    positions, colours, regions, _ = _face(droop=False, shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    cheeks = (y >= 24) & (y < 36) & ((x < 15) | (x >= 45))  # the beard runs up the cheeks, touching the mustache's ends
+    beard = (regions == "beard_zone") | cheeks
+    mustache = (regions == "mustache_zone") & (y < 34)
+    colours[beard | mustache] = HAIR_RGB
+    channels, clusters, named = _zone_cut(regions, colours)
+    channels[(regions == "beard_zone") & beard] = 3
+    named["beard"] = (3, 0)
+    out_channels, _, _ = extend_parts(channels, clusters, named, positions, colours, np.ones(len(regions)), None, regions)
+    # 0.87 beard (by plain distance 0.64: the mustache's seed ends nearer a third of them); what touches its ends goes
+    # with the mustache
+    assert (out_channels[cheeks] == 3).mean() > 0.8
+    assert (out_channels[mustache] == 1).all()
+
+
 def test_a_clean_shaven_lip_and_faint_shading_name_no_mustache():
     positions, colours, regions, _ = _face(shaved=True)
     shade = (regions == "mustache_zone") & (np.arange(len(regions)) % 3 == 0)

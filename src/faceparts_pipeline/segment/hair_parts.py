@@ -72,6 +72,13 @@ def _reach_graph(positions: np.ndarray, members: np.ndarray, neighbours: int, ca
     return graph.maximum(graph.T)
 
 
+def _radius(points: np.ndarray) -> float:
+    """RMS distance of points from their centroid (1 where there are none)."""
+    if not len(points):
+        return 1.0
+    return float(np.sqrt(((points - points.mean(axis=0)) ** 2).sum(axis=1).mean())) or 1.0
+
+
 def seen_colour(colours: np.ndarray, seen: np.ndarray, skin: np.ndarray) -> np.ndarray:
     """The CIELAB colour each Gaussian shows over the skin: its own colour composited at its seen opacity."""
     alpha = np.clip(np.asarray(seen, dtype=np.float64), 0.0, 1.0)[:, None]
@@ -160,7 +167,8 @@ def extend_parts(
     A part's look is the median colour its Gaussians show over the skin (``seen`` opacity), each counted by how much it
     is seen; a Gaussian looks like it when it lies at least ``settings.contrast`` from the skin's look and nearer to
     the part's than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
-    they reach by nearest part along the reach graph (so a drooping mustache meeting a goatee splits where they meet);
+    they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
+    mustache meeting a goatee splits where they meet, and a full beard's cheeks stay beard);
     they take from the lips and from the hair off the scalp (a mustache over the lip, a thick brow clustered into the
     hairline), never from the eyes or another facial-hair part. A grown part or the hair whose Gaussians lie, by
     their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the skin's look is returned among the
@@ -220,7 +228,12 @@ def extend_parts(
             hair_distance[hair] = dijkstra(graph, directed=False, indices=sources, min_only=True)
             distance = np.vstack([distance, hair_distance])
     joins = np.isfinite(distance[: len(grown)]).any(axis=0) & open_to
-    nearest = np.argmin(distance, axis=0)
+    # between the grown parts, distance counts in each part's own size (its seed's RMS radius): a full beard's cheeks
+    # lie nearer the mustache's ends than the beard zone's edge, yet are the beard's; the hair contests by plain distance
+    radius = np.array([_radius(positions[member_of[p]]) for p in grown])
+    nearest = np.argmin(distance[: len(grown)] / radius[:, None], axis=0)
+    if len(distance) > len(grown):
+        nearest = np.where(distance[len(grown)] < distance[nearest, np.arange(len(positions))], len(grown), nearest)
     for i, p in enumerate(grown):
         take = joins & (nearest == i)
         channels[take], clusters[take] = named[p]
