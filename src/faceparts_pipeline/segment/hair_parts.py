@@ -40,6 +40,9 @@ class HairSettings:
     enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
     contrast: float = setting(12.5, gt=0)  # CIELAB units from the skin's look that a hair part, and its growth, must reach
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
+    # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
+    # skin); lower than `contrast`: light hair on a demo capture lies 10-12.5 from its skin
+    hair_contrast: float = setting(10.0, gt=0)
     neighbours: int = code_only(6, ge=1)  # each Gaussian is joined to this many nearest look-alikes ...
     reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings
     min_seen: float = code_only(0.1, ge=0, le=1)  # Gaussians no view shows this much of (inner surfaces) are never taken
@@ -170,9 +173,9 @@ def extend_parts(
     they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
     mustache meeting a goatee splits where they meet, and a full beard's cheeks stay beard);
     they take from the lips and from the hair off the scalp (a mustache over the lip, a thick brow clustered into the
-    hairline), never from the eyes or another facial-hair part. A grown part or the hair whose Gaussians lie, by
-    their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the skin's look is returned among the
-    unlike ones: shading or a bald scalp, not hair.
+    hairline), never from the eyes or another facial-hair part. A grown part whose Gaussians lie, by their
+    seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the skin's look, or the hair nearer than
+    ``settings.hair_contrast``, is returned among the unlike ones: shading or a bald scalp, not hair.
     """
     channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
     positions = np.asarray(positions, dtype=np.float64)
@@ -208,7 +211,8 @@ def extend_parts(
     # the parts that grow and the hair are judged by their look; the brows are not grown, and keep their own rules
     # (strand_darker, fill-in): judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
     judged = [p for p in hair_parts if p in grown or p == "hair"]
-    unlike = {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < settings.contrast}
+    bar = {p: settings.hair_contrast if p == "hair" else settings.contrast for p in judged}
+    unlike = {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < bar[p]}
     if not grown:  # no beard or mustache seeded (a clean-shaven head): nothing grows, the unlike parts are still named
         return channels, clusters, unlike
     distance = np.full((len(grown), len(positions)), np.inf)
