@@ -50,7 +50,7 @@ segment:
       enabled: true
       contrast: 12.5        # CIELAB units from the skin a hair part, its seed and what it grows into, must reach
       parts: [mustache, beard]  # the parts that grow on
-      hair_contrast: 10.0   # CIELAB units from the skin the hair must reach to be named hair (a bald scalp is skin)
+      hair_contrast: 7.5    # CIELAB units from the skin the hair must reach to be named hair (a bald scalp is skin)
     fill_in:                # DEPARTURE: a part takes what the face's renders show where it draws
       enabled: true
       parts: [left_eyebrow, right_eyebrow]

@@ -132,3 +132,57 @@ def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_ru
     out_channels, out, named = split_parts(channels, clusters, parts, {"beard"}, settings, colours, looks_like_hair=looks)
     beard = (out_channels == named["beard"][0]) & (out == named["beard"][1])
     assert np.array_equal(np.flatnonzero(beard), np.arange(60, 85))  # the blond strands, and the pale chin stays skin
+
+
+def _split_then_grow(positions, colours, regions, min_size: int = 10):
+    """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on."""
+    parts = np.array([{"mustache_zone": "mustache", "beard_zone": "beard"}.get(r, r) for r in regions], dtype=object)
+    channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)  # clustering put the dark strands apart
+    clusters = np.zeros(len(regions), dtype=np.int32)
+    seen = np.ones(len(regions))
+    settings = SplitSettings(min_size=min_size, strand_min_opacity=0.0)
+    looks = unlike_skin(colours, seen, regions, settings.grow.contrast)
+    channels, clusters, named = split_parts(
+        channels, clusters, parts, {"beard", "mustache"}, settings, colours, seen, looks_like_hair=looks
+    )
+    channels, clusters, unlike = extend_parts(
+        channels, clusters, named, positions, colours, seen, None, regions, settings.grow, min_size
+    )
+    return channels, clusters, {p: k for p, k in named.items() if p not in unlike}
+
+
+def test_a_pencil_mustache_lying_mostly_in_the_lips_region_is_one_mustache():
+    # MediaPipe's upper-lip contour runs along a thin dark mustache, so most of it lies in the lips region: its zone
+    # holds only a few of its strands, fewer than a segment's smallest size, yet they seed it and it grows over the lip
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    pencil = ((y >= 28) & (y < 30) & (x >= 22) & (x < 38)) | ((y >= 30) & (y < 31) & (x >= 27) & (x < 33))
+    colours[pencil] = HAIR_RGB
+    assert ((regions == "mustache_zone") & pencil).sum() < 10 and (regions[pencil] == "lips").mean() > 0.7
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    mustache = (channels == named["mustache"][0]) & (clusters == named["mustache"][1])
+    assert (mustache == pencil).all(), f"{int((mustache & ~pencil).sum())} too many, {int((pencil & ~mustache).sum())} missing"
+    assert ((channels == named["lips"][0]) & (clusters == named["lips"][1]) & pencil).sum() == 0  # none left in the lips
+
+
+def test_a_few_stray_dark_gaussians_in_the_mustache_zone_name_no_mustache():
+    positions, colours, regions, _ = _face(shaved=True)
+    stray = np.flatnonzero(regions == "mustache_zone")[::60][:4]  # four lone dark specks, apart from one another
+    colours[stray] = HAIR_RGB
+    _, _, named = _split_then_grow(positions, colours, regions)
+    assert "mustache" not in named
+
+
+def test_a_goatee_down_over_the_collar_is_all_beard_and_the_collar_stays_clothing():
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    regions[y < 8] = "clothing"
+    colours[regions == "clothing"] = (0.20, 0.30, 0.65)  # a blue shirt
+    goatee = (x >= 25) & (x < 35) & (y >= 2) & (y < 22)  # from the chin down onto the collar
+    colours[goatee] = HAIR_RGB
+    assert ((regions == "clothing") & goatee).sum() >= 40
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    clothing = (channels == named["clothing"][0]) & (clusters == named["clothing"][1])
+    assert (beard == goatee).all(), f"{int((beard & ~goatee).sum())} too many, {int((goatee & ~beard).sum())} missing"
+    assert (clothing == ((regions == "clothing") & ~goatee)).all()

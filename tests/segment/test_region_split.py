@@ -164,6 +164,27 @@ def test_the_hair_drops_face_lines_and_light_skin_and_takes_the_scalps_shown_hig
     assert stays[120:125].all() and not stays[110:120].any()
 
 
+def test_hair_off_the_scalp_must_hang_from_it():
+    # a strip of scalp, hair hanging from it down the neck, and apart from both a dark lip that clustering put with
+    # the hair (a full beard hid the lips from the landmarks, so the lip lies in the plain skin region)
+    xs = np.arange(40) * 1e-3
+    scalp = np.stack([xs, np.full(40, 0.10), np.zeros(40)], axis=1)
+    hanging = np.stack([np.full(20, 0.02), 0.10 - (np.arange(1, 21) * 1e-3), np.zeros(20)], axis=1)
+    lip = np.stack([xs[:15] + 0.01, np.full(15, 0.03), np.zeros(15)], axis=1)
+    skin = np.stack([xs, np.full(40, 0.06), np.zeros(40)], axis=1)
+    positions = np.concatenate([scalp, hanging, lip, skin])
+    regions = np.array(["scalp"] * 40 + ["neck"] * 20 + ["skin"] * 15 + ["forehead"] * 40)
+    channels = np.array([1] * 75 + [0] * 40)
+    clusters = np.zeros(len(regions), dtype=np.int32)
+    colours = np.array([[0.1] * 3] * 75 + [[0.8] * 3] * 40)
+    settings = SplitSettings(hair=HairRule(enabled=True, min_shown=0.85, darker=0.4))
+    out_channels, out = hair_by_regions(channels, clusters, regions, settings, None, colours, positions=positions)
+    hair = (out_channels == 1) & (out == 0)
+    assert hair[:60].all() and not hair[60:75].any()  # the hanging hair stays, the lip leaves
+    _, without = hair_by_regions(channels, clusters, regions, settings, None, colours)
+    assert (without[:75] == 0).all()  # without positions the lip stays in the hair
+
+
 @pytest.mark.parametrize(
     ("hair", "names"),
     [

@@ -14,7 +14,7 @@ import numpy as np
 
 from faceparts_pipeline.segment.cluster import PARAMS_SOURCE as PARAMS_FILE
 from faceparts_pipeline.segment.cluster import cluster_channels
-from faceparts_pipeline.segment.hair_parts import extend_parts, tails_to_mustache, unlike_skin
+from faceparts_pipeline.segment.hair_parts import extend_parts, skin_reference, tails_to_mustache, unlike_skin
 from faceparts_pipeline.segment.region_split import (
     fill_by_footprint,
     hair_by_regions,
@@ -109,14 +109,19 @@ def group_segments(
             elongation=elongation if growing else None,
             min_elongation=semantic.min_elongation,
             looks_like_hair=unlike_skin(colours, opacity, regions, grow.contrast) if growing else None,
+            skin=skin_reference(regions),
         )
         if settings.hair.enabled and (np.asarray(regions).astype(str) == "scalp").any():
             named["hair"] = hair_segment_of(channel, cluster, regions)
-            channel, cluster = hair_by_regions(channel, cluster, regions, settings, shown, colours, hair_segment=named["hair"])
+            channel, cluster = hair_by_regions(
+                channel, cluster, regions, settings, shown, colours, hair_segment=named["hair"], positions=world
+            )
         if growing:
             # the tails of a drooping mustache, where they seeded a beard: before it grows, and where growing joined them
             channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)
-            channel, cluster, unlike = extend_parts(channel, cluster, named, world, colours, opacity, shown, regions, grow)
+            channel, cluster, unlike = extend_parts(
+                channel, cluster, named, world, colours, opacity, shown, regions, grow, settings.min_size
+            )
             named = {p: key for p, key in named.items() if p not in unlike}
             channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)
         if settings.fill_parts and coverage_votes is not None:

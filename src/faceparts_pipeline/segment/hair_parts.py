@@ -41,11 +41,15 @@ class HairSettings:
     contrast: float = setting(12.5, gt=0)  # CIELAB units from the skin's look that a hair part, and its growth, must reach
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
-    # skin); lower than `contrast`: light hair on a demo capture lies 10-12.5 from its skin
-    hair_contrast: float = setting(10.0, gt=0)
+    # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
+    # 10.0, LAM hair 20-21, the demo heads' 34-39; the bar sits between, 7.5 (holds from 4.6 to 10: -39% / +33%)
+    hair_contrast: float = setting(7.5, gt=0)
     neighbours: int = code_only(6, ge=1)  # each Gaussian is joined to this many nearest look-alikes ...
     reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings
     min_seen: float = code_only(0.1, ge=0, le=1)  # Gaussians no view shows this much of (inner surfaces) are never taken
+    # a grown part's seed in its zone needs only this many Gaussians (a pencil mustache sits mostly in the lips region,
+    # a few strands in its zone); it is named only once grown to the segments' smallest size
+    seed_min: int = code_only(3, ge=1)
 
 
 def lab(colours: np.ndarray) -> np.ndarray:
@@ -60,7 +64,7 @@ def spacing(positions: np.ndarray) -> float:
     return float(np.median(distance[:, 1]))
 
 
-def _reach_graph(positions: np.ndarray, members: np.ndarray, neighbours: int, cap: float) -> csr_matrix:
+def reach_graph(positions: np.ndarray, members: np.ndarray, neighbours: int, cap: float) -> csr_matrix:
     """Symmetric graph joining each member to its ``neighbours`` nearest members (no farther than ``cap``), weighted
     by distance: it follows the hair's own density, dense lips and sparse brows alike."""
     points = positions[members]
@@ -98,13 +102,20 @@ def reference_looks(shows: np.ndarray, regions: np.ndarray) -> dict[str, np.ndar
 def unlike_skin(colours: np.ndarray, seen: np.ndarray, regions: np.ndarray, contrast: float) -> np.ndarray | None:
     """Which Gaussians show, over the skin, at least ``contrast`` (CIELAB) from each of the skin's, clothing's and lips'
     looks: what may be hair whatever its colour (dark, blond, grey or red). None where the head has no skin regions."""
+    looks = shown_looks(colours, seen, regions)
+    return None if looks is None else looks[2] >= contrast
+
+
+def shown_looks(colours: np.ndarray, seen: np.ndarray, regions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``(skin, shows, to_reference)``: the skin's CIELAB look, what each Gaussian shows over it, and how far that
+    lies from the nearest of the skin's, clothing's and lips' looks. None where the head has no skin regions."""
     regions = np.asarray(regions).astype(str)
     skin = skin_look(colours, regions)
     if skin is None:
         return None
     shows = seen_colour(colours, seen, skin)
     references = reference_looks(shows, regions)
-    return np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0) >= contrast
+    return skin, shows, np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0)
 
 
 def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -114,10 +125,17 @@ def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return np.percentile(values, 50, axis=0, weights=np.asarray(weights, dtype=np.float64), method="inverted_cdf")
 
 
-def skin_look(colours: np.ndarray, regions: np.ndarray) -> np.ndarray | None:
-    """The skin's CIELAB colour: the median of the nose and forehead (of all skin where those are missing)."""
+def skin_reference(regions: np.ndarray) -> np.ndarray:
+    """Which Gaussians show the skin's own look: the nose and forehead, which no beard covers (all skin where those
+    are missing). A full beard darkens the cheeks and neck; judged against those, the brows and hair lost their
+    lighter half."""
     regions = np.asarray(regions).astype(str)
-    zone = np.isin(regions, SKIN_REFERENCE) if np.isin(regions, SKIN_REFERENCE).any() else regions == "skin"
+    return np.isin(regions, SKIN_REFERENCE) if np.isin(regions, SKIN_REFERENCE).any() else regions == "skin"
+
+
+def skin_look(colours: np.ndarray, regions: np.ndarray) -> np.ndarray | None:
+    """The skin's CIELAB colour: the median of :func:`skin_reference`."""
+    zone = skin_reference(regions)
     return np.median(lab(np.asarray(colours)[zone]), axis=0) if zone.any() else None
 
 
@@ -141,7 +159,7 @@ def tails_to_mustache(
     positions = np.asarray(positions, dtype=np.float64)
     reach = settings.reach * spacing(positions)
     on_beard = np.flatnonzero(beard)
-    count, piece = connected_components(_reach_graph(positions, on_beard, settings.neighbours, reach), directed=False)
+    count, piece = connected_components(reach_graph(positions, on_beard, settings.neighbours, reach), directed=False)
     gap, _ = cKDTree(positions[mustache]).query(positions[on_beard])
     size = int(mustache.sum())
     for p in range(count):
@@ -163,6 +181,7 @@ def extend_parts(
     shown: np.ndarray | None,
     regions: np.ndarray,
     settings: HairSettings = HairSettings(),
+    min_size: int = 1,
 ) -> tuple[np.ndarray, np.ndarray, set[str]]:
     """New ``(channel, cluster)``: each facial-hair part that its zone cut out grows on along the surface through the
     Gaussians that look like it, wherever they lie; and the parts that do not differ in look from the skin.
@@ -183,17 +202,15 @@ def extend_parts(
     grown = [p for p in settings.parts if p in named]
     if not [p for p in named if p in HAIR_PARTS]:
         return channels, clusters, set()
-    skin = skin_look(colours, regions)
-    if skin is None:
+    looks = shown_looks(colours, seen, regions)
+    if looks is None:
         return channels, clusters, set()
-    shows = seen_colour(colours, seen, skin)
-    references = reference_looks(shows, regions)
-    to_reference = np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0)
+    skin, shows, to_reference = looks
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
     facial = np.any([member_of[p] for p in grown], axis=0) if grown else np.zeros(len(regions), dtype=bool)
     open_to = (clusters != NOISE) & ~np.isin(regions, NEVER_HAIR) & ~facial
-    for p, members in member_of.items():  # other named parts keep theirs, but for the lips and the hair off the scalp
-        if p == "lips":
+    for p, members in member_of.items():  # other named parts keep theirs, but for lips, clothing and hair off the scalp
+        if p in ("lips", "clothing"):  # a mustache over the lip, a goatee down over the collar
             continue
         if p == "hair":
             open_to &= ~(members & (regions == "scalp"))
@@ -221,11 +238,11 @@ def extend_parts(
             continue
         looks_like = open_to & (contrast >= settings.contrast) & (np.linalg.norm(shows - core[p], axis=1) < to_reference)
         nodes = np.flatnonzero(looks_like | member_of[p])
-        graph = _reach_graph(positions, nodes, settings.neighbours, reach)
+        graph = reach_graph(positions, nodes, settings.neighbours, reach)
         distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
     if "hair" in named and "hair" not in unlike:  # the hair contests what it holds off the scalp, from the scalp
         hair = np.flatnonzero(member_of["hair"])
-        graph = _reach_graph(positions, hair, settings.neighbours, reach)
+        graph = reach_graph(positions, hair, settings.neighbours, reach)
         sources = np.flatnonzero(regions[hair] == "scalp")
         if len(sources):
             hair_distance = np.full(len(positions), np.inf)
@@ -243,4 +260,6 @@ def extend_parts(
         channels[take], clusters[take] = named[p]
         if take.any():
             log.info("%s grows on by %d Gaussians that look like it", p, int(take.sum()))
+        if int((member_of[p] | take).sum()) < min_size:  # a few stray strands in the zone that grew into nothing
+            unlike.add(p)
     return channels, clusters, unlike

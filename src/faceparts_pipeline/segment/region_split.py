@@ -17,11 +17,12 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from faceparts_pipeline.parameters import code_only, setting
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.hair_parts import HairSettings
+from faceparts_pipeline.segment.hair_parts import HairSettings, reach_graph, spacing
 
 log = logging.getLogger(__name__)
 SKIN = "skin"
@@ -140,6 +141,7 @@ def split_parts(
     elongation: np.ndarray | None = None,
     min_elongation: float = 2.0,
     looks_like_hair: np.ndarray | None = None,
+    skin: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[int, int]]]:
     """New ``(channel, cluster)`` per Gaussian and the ``(channel, cluster)`` of each part made: each split part's
     region becomes one segment of its own.
@@ -153,23 +155,25 @@ def split_parts(
     strand splat (>= ``min_elongation``) may come from the skin's channel too: drawn hair is hair whatever its channel.
     Given ``looks_like_hair`` (:func:`~faceparts_pipeline.segment.hair_parts.unlike_skin`), the parts that grow on
     (``settings.grow.parts``: beard, mustache) take only those Gaussians in place of the darker rule: a blond or grey
-    beard is lighter than the skin, or about as light, and differs from it all the same.
+    beard is lighter than the skin, or about as light, and differs from it all the same. ``skin`` marks the Gaussians
+    whose luminance is the skin's for the darker rule (:func:`~faceparts_pipeline.segment.hair_parts.skin_reference`);
+    None: every Gaussian of the skin part.
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     parts = np.asarray(part_of_gaussian, dtype=object)
     named: dict[str, tuple[int, int]] = {}
     if len(parts) != len(channels):
         return channels.copy(), clusters.copy(), named
-    skin = skin_channel(channels, parts)
-    dark = _darker_than_skin(colours, parts, settings.strand_darker)
+    skin_of = skin_channel(channels, parts)
+    dark = _darker_than_skin(colours, parts == SKIN if skin is None else np.asarray(skin), settings.strand_darker)
     out_channels, out_clusters = channels.copy(), clusters.copy()
     next_id = {int(c): int(clusters[channels == c].max(initial=NOISE)) + 1 for c in np.unique(channels)}
     for part in settings.parts:
         take = (parts == part) & (clusters != NOISE)
         if exclude is not None:
             take &= ~exclude
-        if part in strand_parts and skin is not None:  # not the skin's channel, unless drawn as a strand
-            take &= (channels != skin) if elongation is None else (channels != skin) | (elongation >= min_elongation)
+        if part in strand_parts and skin_of is not None:  # not the skin's channel, unless drawn as a strand
+            take &= (channels != skin_of) if elongation is None else (channels != skin_of) | (elongation >= min_elongation)
         by_look = looks_like_hair is not None and part in settings.grow.parts
         if part in strand_parts and by_look:
             take &= looks_like_hair
@@ -177,7 +181,7 @@ def split_parts(
             take &= dark
         if part in strand_parts and opacity is not None and settings.strand_min_opacity > 0 and len(opacity) == len(parts):
             take &= np.asarray(opacity) >= settings.strand_min_opacity
-        if take.sum() < settings.min_size:
+        if take.sum() < (settings.grow.seed_min if by_look else settings.min_size):  # a grown part is sized once grown
             continue
         values, counts = np.unique(channels[take], return_counts=True)
         channel = int(values[np.argmax(counts)])
@@ -235,12 +239,13 @@ def fill_by_footprint(
     return channels, clusters
 
 
-def _darker_than_skin(colours: np.ndarray | None, parts: np.ndarray, share: float | None) -> np.ndarray | None:
-    """Which Gaussians are darker than the skin's median luminance by ``share`` (None without colours or skin)."""
-    if colours is None or share is None or len(colours) != len(parts) or not (parts == SKIN).any():
+def _darker_than_skin(colours: np.ndarray | None, skin: np.ndarray, share: float | None) -> np.ndarray | None:
+    """Which Gaussians are darker than the median luminance of the ``skin`` Gaussians by ``share`` (None without
+    colours or skin)."""
+    if colours is None or share is None or len(colours) != len(skin) or not skin.any():
         return None
     luminance = np.asarray(colours, dtype=np.float64).mean(axis=1)
-    return luminance < (1.0 - share) * float(np.median(luminance[parts == SKIN]))
+    return luminance < (1.0 - share) * float(np.median(luminance[skin]))
 
 
 def part_names(regions: np.ndarray | None, region_names: dict[str, str]) -> np.ndarray:
@@ -266,6 +271,7 @@ def hair_by_regions(
     colours: np.ndarray | None = None,
     scalp: str = "scalp",
     hair_segment: tuple[int, int] | None = None,
+    positions: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """New ``(channel, cluster)``: the hair segment cleaned along the face regions (a departure from the paper).
 
@@ -275,7 +281,9 @@ def hair_by_regions(
     the face's own regions (``settings.hair.never_in``), and those off the scalp that are not darker than the
     skin by ``settings.hair.darker``, leave it for one segment of their own; every scalp Gaussian that some
     view shows (``shown`` >= ``settings.hair.min_shown``: on the outside, not the skin under the hair) joins it.
-    ``hair_segment`` names the hair segment where it is known (the grown hair part).
+    ``hair_segment`` names the hair segment where it is known (the grown hair part). Given ``positions``, what is
+    left of it off the scalp must hang from the scalp: a piece out of reach of every scalp Gaussian (a dark lip a
+    full beard hid from the landmarks, clustered with the hair through the beard) leaves it too.
     """
     channels, clusters = np.asarray(channels).astype(np.int32), np.asarray(clusters).astype(np.int32)
     regions = np.asarray(regions).astype(str)
@@ -292,6 +300,8 @@ def hair_by_regions(
         if reference.any():
             light = luminance >= (1.0 - settings.hair.darker) * float(np.median(luminance[reference]))
             leave |= hair & (regions != scalp) & light
+    if positions is not None and len(positions) == len(regions):
+        leave |= _off_the_scalp(np.asarray(positions, dtype=np.float64), hair & ~leave, regions == scalp)
     out_channels, out_clusters = channels.copy(), clusters.copy()
     if leave.any():
         out_clusters[leave] = int(clusters[channels == hair_channel].max()) + 1
@@ -304,3 +314,17 @@ def hair_by_regions(
         hair_channel, hair_cluster, int(leave.sum()), int(join.sum()),
     )  # fmt: skip
     return out_channels, out_clusters
+
+
+def _off_the_scalp(positions: np.ndarray, hair: np.ndarray, on_scalp: np.ndarray) -> np.ndarray:
+    """Which of the ``hair`` Gaussians lie in pieces (joined within reach, as the hair parts grow) holding no scalp one."""
+    members = np.flatnonzero(hair)
+    if not len(members):
+        return np.zeros(len(hair), dtype=bool)
+    grow = HairSettings()
+    graph = reach_graph(positions, members, grow.neighbours, grow.reach * spacing(positions))
+    _, piece = connected_components(graph, directed=False)
+    hanging = np.isin(piece, np.unique(piece[on_scalp[members]]))
+    out = np.zeros(len(hair), dtype=bool)
+    out[members[~hanging]] = True
+    return out

@@ -96,8 +96,9 @@ def transfer_onto(
         return outputs
     part_regions = regions_by_part(from_mapping(SemanticSettings, semantic, PARAMS_FILE, "segment.semantic").regions)
     render = render_settings(render_params)
-    regioned = rig_with_regions(rig, result_from_table(regions, f"{avatar}.regions")) if rig is not None else None
-    target_faces = _face_regions(regions, avatar) if rig is not None else None
+    found = result_from_table(regions, f"{avatar}.regions") if rig is not None else None
+    regioned = rig_with_regions(rig, found) if found is not None else None
+    target_faces = found.labels if found is not None and found.kind == "face" else None
     for transfer in mine:
         name, src = transfer["name"], by_source[transfer["source"]]
         piece = src["transfers"][name]
