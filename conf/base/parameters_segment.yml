@@ -44,7 +44,7 @@ segment:
     enabled: true
     parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard, clothing]
     strand_darker: 0.3      # brows take only Gaussians this share darker than the skin (null: none); beard, mustache: grow.contrast
-    strand_min_opacity: 0.15  # ... and at least this opaque (0: all)
+    strand_min_opacity: 0.1875  # ... and at least this opaque (0: all)
     strand_seen: true       # ... judged as seen: a round splat's opacity x the share a view shows; false: raw opacity
     grow:                   # DEPARTURE: zones seed and name; the parts grow on through Gaussians that look like them
       enabled: true
