@@ -302,7 +302,7 @@ def hair_by_regions(
             light = luminance >= (1.0 - settings.hair.darker) * float(np.median(luminance[reference]))
             leave |= hair & (regions != scalp) & light
     if positions is not None and len(positions) == len(regions):
-        leave |= _off_the_scalp(np.asarray(positions, dtype=np.float64), hair & ~leave, regions == scalp)
+        leave |= _off_the_scalp(np.asarray(positions, dtype=np.float64), hair & ~leave, regions == scalp, settings.grow)
     out_channels, out_clusters = channels.copy(), clusters.copy()
     if leave.any():
         out_clusters[leave] = int(clusters[channels == hair_channel].max()) + 1
@@ -317,12 +317,12 @@ def hair_by_regions(
     return out_channels, out_clusters
 
 
-def _off_the_scalp(positions: np.ndarray, hair: np.ndarray, on_scalp: np.ndarray) -> np.ndarray:
-    """Which of the ``hair`` Gaussians lie in pieces (joined within reach, as the hair parts grow) holding no scalp one."""
+def _off_the_scalp(positions: np.ndarray, hair: np.ndarray, on_scalp: np.ndarray, grow: HairSettings) -> np.ndarray:
+    """Which of the ``hair`` Gaussians lie in pieces (joined within ``grow``'s reach, as the hair parts grow) holding
+    no scalp one."""
     members = np.flatnonzero(hair)
     if not len(members):
         return np.zeros(len(hair), dtype=bool)
-    grow = HairSettings()
     graph = reach_graph(positions, members, grow.neighbours, grow.reach * spacing(positions))
     _, piece = connected_components(graph, directed=False)
     hanging = np.isin(piece, np.unique(piece[on_scalp[members]]))

@@ -23,6 +23,7 @@ from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam.export import write_lam
 from faceparts_pipeline.parameters import from_mapping
 from faceparts_pipeline.regions import result_from_table, rig_with_regions
+from faceparts_pipeline.regions.find import RegionResult
 from faceparts_pipeline.render.framing import RenderSettings, animation_camera, cameras_from_params, render_settings
 from faceparts_pipeline.render.pictures import animation_frames, avatar_splats, contact_sheet, render_grid, spread_timesteps
 from faceparts_pipeline.rig import Rig
@@ -59,13 +60,12 @@ def prepare_source(
     if rig is not None:
         cams = list(cameras_from_params(rig, point_cloud, render_params).values())
         row = render_grid(lambda t: avatar_splats(point_cloud, rig, t), [rig.neutral_timestep], cams, desc=f"{avatar} source")
-    face_regions = _face_regions(regions, avatar) if rig is not None else None
+    face_regions = _face_labels(result_from_table(regions, f"{avatar}.regions")) if rig is not None else None
     return {"rig": neutral_rig(rig), "transfers": transfers, "source_row": row, "face_regions": face_regions}
 
 
-def _face_regions(regions: pd.DataFrame, avatar: str) -> np.ndarray | None:
-    """The region of every face (the ``find_regions`` table of a rigged avatar; None for a per-Gaussian one)."""
-    found = result_from_table(regions, f"{avatar}.regions")
+def _face_labels(found: RegionResult) -> np.ndarray | None:
+    """The region of every face (a rigged avatar's ``find_regions`` result; None for a per-Gaussian one)."""
     return found.labels if found.kind == "face" else None
 
 
@@ -98,7 +98,7 @@ def transfer_onto(
     render = render_settings(render_params)
     found = result_from_table(regions, f"{avatar}.regions") if rig is not None else None
     regioned = rig_with_regions(rig, found) if found is not None else None
-    target_faces = found.labels if found is not None and found.kind == "face" else None
+    target_faces = _face_labels(found) if found is not None else None
     for transfer in mine:
         name, src = transfer["name"], by_source[transfer["source"]]
         piece = src["transfers"][name]
