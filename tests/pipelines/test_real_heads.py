@@ -118,3 +118,12 @@ def test_real_heads_segment_with_the_confs_defaults_reach_the_bar(real_heads, ru
         scores = json.loads((project / "data" / "08_reporting" / head / "segmentation_scores.json").read_text())
         short = {p: round(scores["best_iou"][p], 3) for p in parts if scores["best_iou"][p] < BAR}
         assert not short, f"{head}: below {BAR}: {short} (all: {scores['best_iou']})"
+    # by name, what `swap --segments beard` takes (issue 25): p2-1's goatee at least its best match before the parts
+    # grew (0.30; 0.37 measured, his ink jaw lines left out of the beard), and nyx, who has none, at most 1% of her
+    # Gaussians named beard or mustache
+    report = project / "data" / "08_reporting"
+    p21 = json.loads((report / "lam_p2-1" / "segmentation_scores.json").read_text())
+    assert p21["named_iou"]["beard"] >= 0.30, p21["named_iou"]
+    nyx = json.loads((report / "lam_nyx" / "segmentation_scores.json").read_text())
+    wrong = sum(nyx["named_without_truth"].get(p, 0) for p in ("beard", "mustache"))
+    assert wrong <= 0.01 * len(pd.read_parquet(GROUND_TRUTH / "lam_nyx.parquet")), nyx["named_without_truth"]

@@ -136,7 +136,8 @@ def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_ru
 
 def _split_then_grow(positions, colours, regions, min_size: int = 10):
     """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on."""
-    parts = np.array([{"mustache_zone": "mustache", "beard_zone": "beard"}.get(r, r) for r in regions], dtype=object)
+    named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin"}  # as conf's segment.semantic
+    parts = np.array([named_as.get(r, r) for r in regions], dtype=object)
     channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)  # clustering put the dark strands apart
     clusters = np.zeros(len(regions), dtype=np.int32)
     seen = np.ones(len(regions))
@@ -186,3 +187,29 @@ def test_a_goatee_down_over_the_collar_is_all_beard_and_the_collar_stays_clothin
     clothing = (channels == named["clothing"][0]) & (clusters == named["clothing"][1])
     assert (beard == goatee).all(), f"{int((beard & ~goatee).sum())} too many, {int((goatee & ~beard).sum())} missing"
     assert (clothing == ((regions == "clothing") & ~goatee)).all()
+
+
+def test_a_jaw_outline_apart_from_the_goatee_in_its_zone_is_not_beard():
+    # p2-1's ink jaw line lies in the beard zone as dark as his goatee, but apart from it: the zone seeds only its
+    # main piece, and the outline, which does not join the goatee, is left out
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    goatee = (x >= 26) & (x < 34) & (y >= 4) & (y < 22)  # 8 x 18 mm down the chin
+    outline = (x >= 2) & (x < 4) & (y >= 6) & (y < 22)  # a 2 x 16 mm stroke at the side, 22 mm from it
+    colours[goatee | outline] = HAIR_RGB
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    assert (beard == goatee).all(), f"{int((beard & outline).sum())} of the outline named beard"
+    assert not (beard & outline).any()
+
+
+def test_a_beard_never_grows_onto_the_nose():
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    # a beard on the jaw, and a dark line from it up the cheek onto the nose (a crease, an ink stroke)
+    line = ((x >= 5) & (x < 20) & (y < 20)) | ((x >= 9) & (x < 13) & (y < 48))
+    colours[line] = HAIR_RGB
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    assert beard[line & (regions == "beard_zone")].all()
+    assert not beard[regions == "nose"].any()

@@ -31,6 +31,9 @@ HAIR_PARTS = ("hair", "left_eyebrow", "right_eyebrow", "mustache", "beard")  # n
 SKIN_REFERENCE = ("nose", "forehead")  # skin no beard covers (and a fringe mostly leaves bare)
 NEVER_HAIR = ("left_eye", "right_eye")  # lashes and irises are the eye's
 REFERENCE_ZONES = {"skin": SKIN_REFERENCE, "clothing": ("clothing",), "lips": ("lips",)}  # what hair is told from
+# where a grown part never grows: no beard covers the nose (MediaPipe's nose reaches down to where a mustache starts:
+# 21-30 of a full mustache's Gaussians on nyx lie in it)
+BARE_OF = {"beard": ("nose",)}
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,11 @@ class HairSettings:
     # a grown part's seed in its zone needs only this many Gaussians (a pencil mustache sits mostly in the lips region,
     # a few strands in its zone); it is named only once grown to the segments' smallest size
     seed_min: int = code_only(3, ge=1)
+    # a grown part's seed keeps only its pieces (joined within ``reach``) of at least this share of its largest: the
+    # zone also holds what is dark beside the part (p2-1's ink jaw lines, a strand of hair). Chosen on p2-1's styles
+    # (nyx's do not move over 0.375-1): the same from 0.45 to 0.75 (-25% / +25%); at 0.375 a jaw line seeds again
+    # (his goatee 0.37 -> 0.30), at 1 the soul patch beside his goatee is lost
+    piece_share: float = code_only(0.6, ge=0, le=1)
 
 
 def lab(colours: np.ndarray) -> np.ndarray:
@@ -171,6 +179,18 @@ def tails_to_mustache(
     return channels, clusters
 
 
+def main_pieces(positions: np.ndarray, members: np.ndarray, reach: float, neighbours: int, share: float) -> np.ndarray:
+    """Which of ``members`` (a mask) lie in a piece, joined within ``reach``, of at least ``share`` of the largest."""
+    on = np.flatnonzero(members)
+    keep = np.zeros(len(members), dtype=bool)
+    if not len(on):
+        return keep
+    _, piece = connected_components(reach_graph(positions, on, neighbours, reach), directed=False)
+    sizes = np.bincount(piece)
+    keep[on] = sizes[piece] >= share * sizes.max()
+    return keep
+
+
 def extend_parts(
     channels: np.ndarray,
     clusters: np.ndarray,
@@ -191,10 +211,12 @@ def extend_parts(
     the part's than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
     they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
     mustache meeting a goatee splits where they meet, and a full beard's cheeks stay beard);
-    they take from the lips and from the hair off the scalp (a mustache over the lip, a thick brow clustered into the
-    hairline), never from the eyes or another facial-hair part. A grown part whose Gaussians lie, by their
-    seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the skin's look, or the hair nearer than
-    ``settings.hair_contrast``, is returned among the unlike ones: shading or a bald scalp, not hair.
+    they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
+    collar), never from the eyes or another facial-hair part, and a beard never from the nose. A seed keeps only its
+    main pieces (``settings.piece_share``): what else is dark in the zone, apart from them, is not the part.
+    A grown part whose Gaussians lie, by their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the
+    skin's look, or the hair nearer than ``settings.hair_contrast``, is returned among the unlike ones: shading or a
+    bald scalp, not hair.
     """
     channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
     positions = np.asarray(positions, dtype=np.float64)
@@ -207,6 +229,15 @@ def extend_parts(
         return channels, clusters, set()
     skin, shows, to_reference = looks
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
+    reach = settings.reach * spacing(positions)
+    for p in grown:  # the seed's small pieces apart from the part are not it: one unnamed segment
+        kept = main_pieces(positions, member_of[p], reach, settings.neighbours, settings.piece_share)
+        apart = member_of[p] & ~kept
+        if apart.any():
+            c = named[p][0]
+            clusters[apart] = clusters[channels == c].max() + 1
+            member_of[p] = kept
+            log.info("%s: %d Gaussians of its zone lie apart from it, in smaller pieces: not %s", p, int(apart.sum()), p)
     facial = np.any([member_of[p] for p in grown], axis=0) if grown else np.zeros(len(regions), dtype=bool)
     open_to = (clusters != NOISE) & ~np.isin(regions, NEVER_HAIR) & ~facial
     for p, members in member_of.items():  # other named parts keep theirs, but for lips, clothing and hair off the scalp
@@ -219,7 +250,6 @@ def extend_parts(
             open_to &= ~members
     if shown is not None:
         open_to &= np.asarray(shown) >= settings.min_seen
-    reach = settings.reach * spacing(positions)
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)
     contrast = np.linalg.norm(shows - skin, axis=1)
     hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
@@ -236,7 +266,8 @@ def extend_parts(
     for i, p in enumerate(grown):
         if p in unlike:
             continue
-        looks_like = open_to & (contrast >= settings.contrast) & (np.linalg.norm(shows - core[p], axis=1) < to_reference)
+        looks_like = open_to & ~np.isin(regions, BARE_OF.get(p, ())) & (contrast >= settings.contrast)
+        looks_like &= np.linalg.norm(shows - core[p], axis=1) < to_reference
         nodes = np.flatnonzero(looks_like | member_of[p])
         graph = reach_graph(positions, nodes, settings.neighbours, reach)
         distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
