@@ -80,20 +80,24 @@ def latest_run(client: MlflowClient, name: str):
     return next(r for r in runs if "mlflow.parentRunId" not in r.data.tags)
 
 
+def end_open_runs() -> None:
+    """Empty MLflow's stack of active runs before a pipeline runs in this process: a failed run of an earlier test (in
+    another store) may still be open, and kedro-mlflow's datasets push the pipeline's run once more onto it per save."""
+    for _ in range(10_000):
+        if mlflow.active_run() is None:
+            break
+        try:
+            mlflow.end_run()  # pops the run first, then marks it finished in its store
+        except mlflow.exceptions.MlflowException:
+            pass
+
+
 @pytest.fixture
 def run_pipeline(project) -> Callable[..., dict]:
     """Run a registered pipeline of the project copy through a real KedroSession."""
 
     def run(name: str, **runtime_params) -> dict:
-        # a failed run of an earlier test (in another store) may still be open, and kedro-mlflow's
-        # datasets push the pipeline's run once more onto MLflow's stack per save: empty it
-        for _ in range(10_000):
-            if mlflow.active_run() is None:
-                break
-            try:
-                mlflow.end_run()  # pops the run first, then marks it finished in its store
-            except mlflow.exceptions.MlflowException:
-                pass
+        end_open_runs()
         bootstrap_project(project)
         with KedroSession.create(project_path=project, runtime_params=runtime_params or None) as session:
             return session.run(pipeline_names=[name])

@@ -12,7 +12,7 @@ import yaml
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
-from tests.pipelines.conftest import PROJECT_ROOT, TINY, TINY_SEGMENT, _merge
+from tests.pipelines.conftest import PROJECT_ROOT, TINY, TINY_SEGMENT, _merge, end_open_runs
 
 # the environment before any test ran: Kedro's bootstrap_project prepends each project's src/ to PYTHONPATH
 # and kedro-mlflow may export settings, which a notebook kernel started later must not inherit
@@ -35,6 +35,7 @@ def make_project(root: Path) -> Path:
 
 
 def run(project: Path, pipeline: str) -> None:
+    end_open_runs()  # what an earlier test's run in this process left open would take this run's params
     bootstrap_project(project)
     with KedroSession.create(project_path=project) as session:
         session.run(pipeline_names=[pipeline])
