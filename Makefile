@@ -25,9 +25,9 @@ demo: $(STAMP)
 	@echo "Evaluation report (quick profile): data/08_reporting/evaluation/table1.md"
 	@cat data/08_reporting/evaluation/table1.md
 
-# two processes, a test file each at a time (a file's fixtures are built once), in collection order: the slow first
+# two processes, a test file each at a time (a file's fixtures are built once; the files with the most tests first)
 test: $(STAMP) chromium js
-	$(PY) -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder
+	$(PY) -m pytest -q -n 2 --dist loadfile
 
 # The JavaScript tools some tests drive, pinned in js/package-lock.json: LAM's web renderer (the LAM export's
 # browser test, on the `chromium` target's Chromium), PlayCanvas's splat-transform (segments for SuperSplat) and the Khronos

@@ -22,11 +22,6 @@ def random_table(n: int = 50, sh_degree: int = 3, binding_faces: int | None = 10
     return gt.make_table(columns, avatar_id="random", sh_degree=sh_degree)
 
 
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The slow tests first (stable otherwise): on ``make test``'s two processes a long one started last ends last."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
-
-
 @pytest.fixture(scope="session")
 def tiny_avatar() -> DemoAvatar:
     """A demo avatar small enough for unit tests (3k Gaussians, 4 timesteps)."""

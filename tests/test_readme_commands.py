@@ -433,7 +433,6 @@ def test_the_readme_is_short_and_the_docs_show_commands():
     assert any("--runner-params" in line for line in COMMANDS), "--runner-params must be shown in a tested ```bash block"
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("line", COMMANDS, ids=COMMANDS)
 def test_readme_command_runs(line, project):
     dispatch(line, project)

@@ -30,8 +30,6 @@ from faceparts_pipeline.viewer.browser import BrowserUnavailable, chromium_page,
 from tests.js_tools import package_file
 from tests.lam.conftest import realdata_path
 
-pytestmark = pytest.mark.slow  # a minute or more: scheduled first (tests/conftest.py)
-
 PAGE = Path(__file__).with_name("lam_renderer_page.html")
 MODULE = "gaussian-splat-renderer-for-lam/build/gaussian-splat-renderer-for-lam.module.js"
 GROUND_TRUTH = Path(__file__).resolve().parents[2] / "ground_truth" / "real_heads" / "lam_p2-1.parquet"

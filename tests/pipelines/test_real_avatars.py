@@ -17,8 +17,6 @@ from faceparts_pipeline.formats.gaussian_ply import write_gaussian_ply
 from faceparts_pipeline.globalize import globalize
 from tests.flame.synthetic import model_from_rig, write_flame_params, write_model
 
-pytestmark = pytest.mark.slow  # a minute or more: scheduled first (tests/conftest.py)
-
 
 def _bring_avatars(project) -> None:
     raw = project / "data" / "01_raw" / "avatars"

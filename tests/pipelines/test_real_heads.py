@@ -22,8 +22,6 @@ from faceparts_pipeline.globalize import globalize
 from faceparts_pipeline.lam import read_lam
 from tests.pipelines.conftest import PROJECT_ROOT
 
-pytestmark = pytest.mark.slow  # a minute or more: scheduled first (tests/conftest.py)
-
 REALDATA = PROJECT_ROOT.parent / "shared" / "realdata"
 HEADS = ("lam_nyx", "lam_p2-1")
 GROUND_TRUTH = PROJECT_ROOT / "ground_truth" / "real_heads"

@@ -14,10 +14,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-pytestmark = pytest.mark.slow  # a minute or more: scheduled first (tests/conftest.py)
-
 HERE = Path(__file__).resolve().parent
 
 

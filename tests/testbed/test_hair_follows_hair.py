@@ -7,13 +7,10 @@ import json
 
 import numpy as np
 import pandas as pd
-import pytest
 import yaml
 
 from faceparts_pipeline import gaussian_table as gt
 from faceparts_pipeline.datasets import AvatarPLYDataset
-
-pytestmark = pytest.mark.slow  # a minute or more: scheduled first (tests/conftest.py)
 
 SMALL = {"count": 2, "prefix": "small_", "gaussians_per_avatar": 12000, "timesteps": 2, "seed": 11}
 DROOPING, SHAVED = "small_01__horseshoe_mustache", "small_00__clean_shaven"  # small_01 has no hair of its own

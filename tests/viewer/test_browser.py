@@ -19,8 +19,6 @@ from faceparts_pipeline.viewer import start
 from faceparts_pipeline.viewer.browser import BrowserUnavailable, chromium_page, open_viewer, select_option, settled, wait_for
 from tests.viewer.conftest import free_port
 
-pytestmark = pytest.mark.slow  # a minute or more: scheduled first (tests/conftest.py)
-
 WIDTH, HEIGHT = 1280, 800
 CANVAS = (slice(0, 740), slice(0, 860))  # left of the GUI panel, above the axes gizmo
 CHANGED = 40  # per-channel difference that counts as a changed pixel
