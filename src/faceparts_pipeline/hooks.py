@@ -1,4 +1,5 @@
-"""Project hooks: denormals flushed in every thread, flat MLflow parameters for segment runs, child runs for sweep cells.
+"""Project hooks: denormals flushed in every thread, kedro-mlflow's parameters in batches, flat MLflow parameters for
+segment runs, child runs for sweep cells.
 
 kedro-mlflow logs every parameter under its dotted path (``segment.model.k``); sweeps and the
 MLflow UI's compare view want the short names the paper uses (``k``, ``eps``, ``min_samples``,
@@ -7,10 +8,12 @@ MLflow UI's compare view want the short names the paper uses (``k``, ``eps``, ``
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import mlflow
 from kedro.framework.hooks import hook_impl
+from kedro_mlflow.framework.hooks.mlflow_hook import MAX_PARAM_VAL_LENGTH, MlflowHook
 
 from faceparts_pipeline.project_config import configured_avatar_ids, load_parameters, run_env
 from faceparts_pipeline.segment.train import flush_denormals
@@ -34,6 +37,51 @@ class DenormalsHook:
     @hook_impl
     def after_context_created(self, context: Any) -> None:
         flush_denormals()
+
+
+class BatchedMlflowHook(MlflowHook):
+    """kedro-mlflow's hook, sending each node's parameters to MLflow in one ``log_params`` call.
+
+    kedro-mlflow logs a node's parameters one ``mlflow.log_param`` at a time; against the SQLite store each is a
+    transaction that reloads the run (8-10 ms here), and a 3-avatar segment run makes about 900 of them (9 s of its 43).
+    Here they are gathered per node and sent once, leaving out those already sent to the run with the same value (MLflow
+    would accept them again unchanged); a changed value still reaches MLflow, which refuses it as before. Long values
+    keep kedro-mlflow's own ``long_params_strategy``. Registered in ``settings.HOOKS`` in place of the plugin's.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._gathering = threading.local()  # a node's parameters, per thread (threaded runners run nodes at once)
+        self._sent: dict[tuple[str, str], str] = {}  # (run id, name) -> value already logged
+
+    def __getstate__(self) -> dict[str, Any]:  # the Dask runner ships the session's hooks to its workers
+        return {k: v for k, v in self.__dict__.items() if k != "_gathering"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._gathering = threading.local()
+
+    @hook_impl
+    def before_node_run(self, node: Any, catalog: Any, inputs: dict[str, Any], is_async: bool) -> None:
+        self._gathering.params = {}
+        try:
+            super().before_node_run(node, catalog, inputs, is_async)
+            params, run = self._gathering.params, mlflow.active_run()
+        finally:
+            self._gathering.params = None
+        if not params or run is None:
+            return
+        fresh = {k: v for k, v in params.items() if self._sent.get((run.info.run_id, k)) != v}
+        if fresh:
+            mlflow.log_params(fresh)
+            self._sent.update({(run.info.run_id, k): v for k, v in fresh.items()})
+
+    def _log_param(self, name: str, value: Any) -> None:
+        gathering = getattr(self._gathering, "params", None)
+        if gathering is None or len(str(value)) > MAX_PARAM_VAL_LENGTH:
+            return super()._log_param(name, value)
+        gathering[name] = str(value)
+        return None
 
 
 class FlatMlflowParamsHook:

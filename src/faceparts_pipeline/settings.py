@@ -11,6 +11,15 @@ CONFIG_LOADER_ARGS = {
     "custom_resolvers": {"oc.env": oc.env},  # globals.yml: data_root from FACEPARTS_DATA_ROOT
 }
 
-from faceparts_pipeline.hooks import AvatarEnvHook, DenormalsHook, FlatMlflowParamsHook, SweepRunsHook  # noqa: E402
+from faceparts_pipeline.hooks import (  # noqa: E402
+    AvatarEnvHook,
+    BatchedMlflowHook,
+    DenormalsHook,
+    FlatMlflowParamsHook,
+    SweepRunsHook,
+)
 
-HOOKS = (DenormalsHook(), FlatMlflowParamsHook(), SweepRunsHook(), AvatarEnvHook())
+# kedro-mlflow's hook comes last, so that it runs first (pluggy calls the last registered first), as the plugin's own
+# did: it opens the run the others log into. Its batched form replaces the plugin's (hooks.BatchedMlflowHook says why).
+HOOKS = (DenormalsHook(), FlatMlflowParamsHook(), SweepRunsHook(), AvatarEnvHook(), BatchedMlflowHook())
+DISABLE_HOOKS_FOR_PLUGINS = ("kedro_mlflow", "kedro-mlflow")  # its metadata name, and the name it is installed by
