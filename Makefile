@@ -25,9 +25,10 @@ demo: $(STAMP)
 	@echo "Evaluation report (quick profile): data/08_reporting/evaluation/table1.md"
 	@cat data/08_reporting/evaluation/table1.md
 
-# two processes, a test file each at a time (a file's fixtures are built once; the files with the most tests first)
+# two processes, a test file each at a time (a file's fixtures are built once), in tests/conftest.py's order: the
+# Dask cases first (minutes alone), then the files with the most tests
 test: $(STAMP) chromium js
-	$(PY) -m pytest -q -n 2 --dist loadfile
+	$(PY) -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 # The JavaScript tools some tests drive, pinned in js/package-lock.json: LAM's web renderer (the LAM export's
 # browser test, on the `chromium` target's Chromium), PlayCanvas's splat-transform (segments for SuperSplat) and the Khronos

@@ -1,6 +1,8 @@
-"""Shared fixtures: random Gaussian tables and one tiny demo avatar."""
+"""Shared fixtures: random Gaussian tables and one tiny demo avatar; the order the test files run in."""
 
 from __future__ import annotations
+
+from collections import Counter
 
 import numpy as np
 import pandas as pd
@@ -26,3 +28,20 @@ def random_table(n: int = 50, sh_degree: int = 3, binding_faces: int | None = 10
 def tiny_avatar() -> DemoAvatar:
     """A demo avatar small enough for unit tests (3k Gaussians, 4 timesteps)."""
     return synthesize_avatar("tiny_00", 0, num_gaussians=3000, num_timesteps=4, seed=3)
+
+
+# One test that runs for minutes on its own (the Dask cases, in a fresh process with a cluster of their own, ~7 min):
+# scheduled by xdist's order (the files with the most tests first) it came last and ran alone at the end, while the
+# other process sat idle. It goes first; the other files follow with the most tests first (`make test` runs with
+# ``--no-loadscope-reorder``, so xdist keeps this order).
+RUN_FIRST = ("tests/runners/test_dask_runner.py",)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the long lone files first, then the files with the most tests (xdist's own order otherwise)."""
+    files = [item.nodeid.split("::")[0] for item in items]
+    count, first = Counter(files), {}
+    for i, f in enumerate(files):
+        first.setdefault(f, i)
+    order = sorted(range(len(items)), key=lambda i: (files[i] not in RUN_FIRST, -count[files[i]], first[files[i]], i))
+    items[:] = [items[i] for i in order]
