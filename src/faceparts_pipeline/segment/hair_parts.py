@@ -47,9 +47,12 @@ class HairSettings:
     # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
     # 10.0, LAM hair 20-21, the demo heads' 34-39; the bar sits between, 7.5 (holds from 4.6 to 10: -39% / +33%)
     hair_contrast: float = setting(7.5, gt=0)
-    neighbours: int = code_only(6, ge=1)  # each Gaussian is joined to this many nearest look-alikes ...
-    reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings
-    min_seen: float = code_only(0.1, ge=0, le=1)  # Gaussians no view shows this much of (inner surfaces) are never taken
+    # each Gaussian is joined to this many nearest look-alikes (test bed, both heads: 4-8 keep every part that reaches
+    # 0.7, none moves by more than 0.05) ...
+    neighbours: int = code_only(6, ge=1)
+    reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings (holds 8-10)
+    # Gaussians no view shows this much of (inner surfaces) are never taken (test bed: 0.075-0.125 move no part by 0.05)
+    min_seen: float = code_only(0.1, ge=0, le=1)
     # a grown part's seed in its zone needs only this many Gaussians (a pencil mustache sits mostly in the lips region,
     # a few strands in its zone); it is named only once grown to the segments' smallest size
     seed_min: int = code_only(3, ge=1)
