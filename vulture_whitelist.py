@@ -16,6 +16,7 @@ _.after_context_created  # kedro hook spec
 _.CONFIG_LOADER_CLASS  # kedro settings
 _.CONFIG_LOADER_ARGS  # kedro settings
 _.HOOKS  # kedro settings
+_.DISABLE_HOOKS_FOR_PLUGINS  # kedro settings
 _.register_pipelines  # kedro's pipeline registry entry point
 
 # named by type in conf/base/catalog.yml

@@ -55,6 +55,10 @@ def test_segment_writes_catalog_scores_and_mlflow_run(project, run_pipeline):
     run = latest_run(client, "segment")  # one run for the whole segment pipeline
     assert {"k", "eps", "min_samples", "tau_start", "tau_end", "epochs", "lr"} <= set(run.data.params)
     assert run.data.params["k"] == "3"
+    # the nodes' parameters under their dotted paths, sent in batches by the project's kedro-mlflow hook, into the
+    # same run (the plugin's own hook, were it registered beside it, would have opened a nested run for the flat ones)
+    assert run.data.params["segment.model.k"] == "3" and run.data.params["render.image_size"] == "48"
+    assert not client.search_runs([run.info.experiment_id], f"tags.mlflow.parentRunId = '{run.info.run_id}'")
     metrics = run.data.metrics
     for avatar in AVATARS:
         for name in ("loss", "num_segments", "noise_fraction", "ari_channels", "ari_segments", "best_iou_hair"):
