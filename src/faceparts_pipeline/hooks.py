@@ -43,7 +43,8 @@ class BatchedMlflowHook(MlflowHook):
     """kedro-mlflow's hook, sending each node's parameters to MLflow in one ``log_params`` call.
 
     kedro-mlflow logs a node's parameters one ``mlflow.log_param`` at a time; against the SQLite store each is a
-    transaction that reloads the run (8-10 ms here), and a 3-avatar segment run makes about 900 of them (9 s of its 43).
+    transaction that reloads the run (8-10 ms here), and a 3-avatar tiny segment run makes about 900 of them (that run
+    took 29.3 s with them, 21.6 s batched).
     Here they are gathered per node and sent once, leaving out those already sent to the run with the same value (MLflow
     would accept them again unchanged); a changed value still reaches MLflow, which refuses it as before. Long values
     keep kedro-mlflow's own ``long_params_strategy``. Registered in ``settings.HOOKS`` in place of the plugin's.
