@@ -115,6 +115,23 @@ def test_a_strand_part_keeps_only_hair_darker_than_the_skin():
     assert len(set(no_rule[40:70])) == 1 and no_rule[40] != 0  # without the colour rule the whole chin is beard
 
 
+def test_a_dark_brow_gaussian_filed_with_the_skin_stays_brow_when_its_look_is_known():
+    # a brow of 14 dark Gaussians, 4 of which the network filed with the skin's channel (LAM p2-1: which 4 changes from
+    # one training to the next), and a light, skin-coloured Gaussian of the brow zone in the brow's channel
+    parts = np.array(["skin"] * 40 + ["left_eyebrow"] * 15, dtype=object)
+    channels = np.array([0] * 40 + [1] * 10 + [0] * 4 + [1])
+    clusters = np.zeros(len(parts), dtype=int)
+    colours = np.full((len(parts), 3), 0.7)
+    colours[40:54] = 0.2
+    out_channels, out, named = split_parts(channels, clusters, parts, STRANDS, SETTINGS, colours)
+    key = np.char.add(out_channels.astype(str), np.char.add("_", out.astype(str)))
+    brow = f"{named['left_eyebrow'][0]}_{named['left_eyebrow'][1]}"
+    assert set(key[40:54]) == {brow}  # all 14 dark ones, the 4 of the skin's channel too
+    assert key[54] != brow  # the light one stays where clustering put it
+    by_channel = split_parts(channels, clusters, parts, STRANDS, SETTINGS)[1]  # no colours: the channel decides
+    assert (by_channel[50:54] == 0).all() and len(set(by_channel[40:50])) == 1 and by_channel[40] != 0
+
+
 def test_a_strand_part_keeps_only_gaussians_opaque_enough_to_be_seen_as_hair():
     # a brow of 12 opaque dark Gaussians and 10 faint dark ones beside it (LAM's shading round a brow, ink hatching)
     parts = np.array(["skin"] * 40 + ["left_eyebrow"] * 22 + ["lips"] * 10, dtype=object)

@@ -6,7 +6,8 @@ several channels (iris, sclera, lashes). Clustering inside a channel cannot cut 
 the face regions (landmark-derived, or the rig's own) say where each part may lie. For every *split
 part* (brows, eyes, lips, mustache, beard, clothing) the Gaussians of its region become one segment,
 gathered from every segment and channel they were clustered into; strand parts (brows, beard,
-mustache) only from channels other than the skin's, so the skin of a beardless chin stays skin.
+mustache) only what looks like hair (darker than the skin, or unlike it), so the skin of a beardless chin stays
+skin (without colours: only from channels other than the skin's).
 What is left of each segment keeps its id.
 """
 
@@ -150,8 +151,9 @@ def split_parts(
     ``part_of_gaussian`` is the part name each Gaussian's region maps to ('' where none). A part's segment
     is filed under the channel most of its Gaussians come from, with the next free cluster id there;
     dropped noise stays dropped. Given ``colours`` (RGB per Gaussian), strand parts keep only Gaussians
-    darker than the skin (``settings.strand_darker``): a chin's skin in a non-skin channel stays skin. Given
-    ``opacity`` (0..1 per Gaussian), they keep only those at least ``settings.strand_min_opacity`` opaque.
+    darker than the skin (``settings.strand_darker``), whatever their channel: a chin's skin stays skin by its
+    look. Without colours they keep only Gaussians off the skin's channel. Given ``opacity`` (0..1 per Gaussian),
+    they keep only those at least ``settings.strand_min_opacity`` opaque.
     ``exclude`` marks Gaussians no region part takes. Given ``elongation`` (longest / second axis per Gaussian), a
     strand splat (>= ``min_elongation``) may come from the skin's channel too: drawn hair is hair whatever its channel.
     Given ``looks_like_hair`` (:func:`~faceparts_pipeline.segment.hair_parts.unlike_skin`), the parts that grow on
@@ -173,9 +175,13 @@ def split_parts(
         take = (parts == part) & (clusters != NOISE)
         if exclude is not None:
             take &= ~exclude
-        if part in strand_parts and skin_of is not None:  # not the skin's channel, unless drawn as a strand
-            take &= (channels != skin_of) if elongation is None else (channels != skin_of) | (elongation >= min_elongation)
         by_look = looks_like_hair is not None and part in settings.grow.parts
+        # without a rule on its look, a strand part is told from the skin by its channel (unless drawn as a strand);
+        # with one, the look decides alone: the network files a few dark, opaque brow Gaussians with the skin, and
+        # which ones changes from one training to the next (p2-1's right brow 0.63-0.76 over test-bed variants whose
+        # brows are the same Gaussians; with the look alone 0.76-0.78, and no beard or mustache moves)
+        if part in strand_parts and skin_of is not None and not (by_look or dark is not None):
+            take &= (channels != skin_of) if elongation is None else (channels != skin_of) | (elongation >= min_elongation)
         if part in strand_parts and by_look:
             take &= looks_like_hair
         elif part in strand_parts and dark is not None:
