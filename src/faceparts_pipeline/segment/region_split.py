@@ -92,7 +92,8 @@ class SplitSettings:
     strand_darker: float | None = setting(0.3, ge=0, lt=1)
     # given opacities: a strand part takes only Gaussians at least this opaque (0: all). LAM heads draw ink lines and
     # the shading round brows and a goatee with faint dark Gaussians that a person does not see as hair. Chosen on
-    # p2-1's test-bed brows (0.15 -> 0.1875: 35 -> 39 of 44 at 0.7 or more), checked on nyx's (44 -> 43); holds 0.15-0.225
+    # p2-1's test-bed brows (brows by look alone: 42 / 43 / 42 of 44 at 0.7 or more at 0.15 / 0.1875 / 0.225), checked on
+    # nyx's (44 of 44 over +-25%)
     strand_min_opacity: float = setting(0.1875, ge=0, lt=1)
     strand_seen: bool = setting(True)  # opacity judged as seen (grouping.seen_opacity); false: raw opacity
     grow: HairSettings = setting(HairSettings())  # the hair parts grown on (hair_parts.extend_parts)
