@@ -14,6 +14,7 @@ from typing import Any
 import mlflow
 from kedro.framework.hooks import hook_impl
 from kedro_mlflow.framework.hooks.mlflow_hook import MAX_PARAM_VAL_LENGTH, MlflowHook
+from mlflow.exceptions import MlflowException
 
 from faceparts_pipeline.project_config import configured_avatar_ids, load_parameters, run_env
 from faceparts_pipeline.segment.train import flush_denormals
@@ -46,7 +47,8 @@ class BatchedMlflowHook(MlflowHook):
     transaction that reloads the run (8-10 ms here), and a 3-avatar tiny segment run makes about 900 of them (that run
     took 29.3 s with them, 21.6 s batched).
     Here they are gathered per node and sent once, leaving out those already sent to the run with the same value (MLflow
-    would accept them again unchanged); a changed value still reaches MLflow, which refuses it as before. Long values
+    would accept them again unchanged); a changed value still reaches MLflow, which refuses it as before. Where the
+    batch loses a race with another process logging to the run, the node's parameters go one at a time. Long values
     keep kedro-mlflow's own ``long_params_strategy``. Registered in ``settings.HOOKS`` in place of the plugin's.
     """
 
@@ -73,9 +75,18 @@ class BatchedMlflowHook(MlflowHook):
         if not params or run is None:
             return
         fresh = {k: v for k, v in params.items() if self._sent.get((run.info.run_id, k)) != v}
-        if fresh:
+        if not fresh:
+            return
+        try:
             mlflow.log_params(fresh)
-            self._sent.update({(run.info.run_id, k): v for k, v in fresh.items()})
+        except MlflowException:
+            # Dask workers log the same shared parameters (``params:render``) to one run at once: MLflow's batch reads
+            # the run's params, then inserts, and fails whole where another worker inserted a key in between (UNIQUE
+            # constraint, seen in CI). Its one-at-a-time path, the plugin's own, accepts an equal value logged
+            # meanwhile and refuses a changed one, as before.
+            for k, v in fresh.items():
+                mlflow.log_param(k, v)
+        self._sent.update({(run.info.run_id, k): v for k, v in fresh.items()})
 
     def _log_param(self, name: str, value: Any) -> None:
         gathering = getattr(self._gathering, "params", None)
