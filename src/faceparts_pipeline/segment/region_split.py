@@ -177,16 +177,16 @@ def split_parts(
         if exclude is not None:
             take &= ~exclude
         by_look = looks_like_hair is not None and part in settings.grow.parts
-        # without a rule on its look, a strand part is told from the skin by its channel (unless drawn as a strand);
-        # with one, the look decides alone: the network files a few dark, opaque brow Gaussians with the skin, and
-        # which ones changes from one training to the next (p2-1's right brow 0.63-0.76 over test-bed variants whose
-        # brows are the same Gaussians; with the look alone 0.76-0.78, and no beard or mustache moves)
-        if part in strand_parts and skin_of is not None and not (by_look or dark is not None):
-            take &= (channels != skin_of) if elongation is None else (channels != skin_of) | (elongation >= min_elongation)
+        # a strand part is told from the skin by its look where there is a rule for it; only without one by its channel
+        # (unless drawn as a strand): the network files a few dark, opaque brow Gaussians with the skin, and which ones
+        # changes from one training to the next (p2-1's right brow 0.63-0.76 over test-bed variants whose brows are the
+        # same Gaussians; with the look alone 0.76-0.78, and no beard or mustache moves)
         if part in strand_parts and by_look:
             take &= looks_like_hair
         elif part in strand_parts and dark is not None:
             take &= dark
+        elif part in strand_parts and skin_of is not None:
+            take &= (channels != skin_of) if elongation is None else (channels != skin_of) | (elongation >= min_elongation)
         if part in strand_parts and opacity is not None and settings.strand_min_opacity > 0 and len(opacity) == len(parts):
             take &= np.asarray(opacity) >= settings.strand_min_opacity
         if take.sum() < (settings.grow.seed_min if by_look else settings.min_size):  # a grown part is sized once grown
