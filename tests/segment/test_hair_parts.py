@@ -65,6 +65,7 @@ def test_a_full_beards_cheeks_stay_beard_beside_the_mustache_ends():
     positions, colours, regions, _ = _face(droop=False, shaved=True)
     x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
     cheeks = (y >= 24) & (y < 36) & ((x < 15) | (x >= 45))  # the beard runs up the cheeks, touching the mustache's ends
+    regions[cheeks] = np.where(x[cheeks] < 15, "right_cheek", "left_cheek")
     beard = (regions == "beard_zone") | cheeks
     mustache = (regions == "mustache_zone") & (y < 34)
     colours[beard | mustache] = HAIR_RGB
@@ -72,9 +73,9 @@ def test_a_full_beards_cheeks_stay_beard_beside_the_mustache_ends():
     channels[(regions == "beard_zone") & beard] = 3
     named["beard"] = (3, 0)
     out_channels, _, _ = extend_parts(channels, clusters, named, positions, colours, np.ones(len(regions)), None, regions)
-    # 0.87 beard (by plain distance 0.64: the mustache's seed ends nearer a third of them); what touches its ends goes
-    # with the mustache
-    assert (out_channels[cheeks] == 3).mean() > 0.8
+    # all beard: the cheeks are a beard's where one reaches them (by the parts' sizes alone 0.87, what touched the
+    # mustache's ends went with it; by plain distance 0.64)
+    assert (out_channels[cheeks] == 3).all()
     assert (out_channels[mustache] == 1).all()
 
 

@@ -34,6 +34,9 @@ REFERENCE_ZONES = {"skin": SKIN_REFERENCE, "clothing": ("clothing",), "lips": ("
 # where a grown part never grows: no beard covers the nose (MediaPipe's nose reaches down to where a mustache starts:
 # 21-30 of a full mustache's Gaussians on nyx lie in it)
 BARE_OF = {"beard": ("nose",)}
+# where a beard grows too, the cheeks are the beard's: a full beard's cheek hair beside the mustache's ends lies nearer
+# the mustache's seed (nyx's brown beard: 1.7 spacings from it, 7.4 from the beard's) and went with it
+BEARDS_OF = ("left_cheek", "right_cheek")
 
 
 @dataclass(frozen=True)
@@ -215,7 +218,8 @@ def extend_parts(
     they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
     mustache meeting a goatee splits where they meet, and a full beard's cheeks stay beard);
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
-    collar), never from the eyes or another facial-hair part, and a beard never from the nose. A seed keeps only its
+    collar), never from the eyes or another facial-hair part, and a beard never from the nose; a mustache takes a
+    cheek only where no beard reaches it (a full beard covers the cheeks). A seed keeps only its
     main pieces (``settings.piece_share``): what else is dark in the zone, apart from them, is not the part.
     A grown part whose Gaussians lie, by their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the
     skin's look, or the hair nearer than ``settings.hair_contrast``, is returned among the unlike ones: shading or a
@@ -282,6 +286,9 @@ def extend_parts(
             hair_distance = np.full(len(positions), np.inf)
             hair_distance[hair] = dijkstra(graph, directed=False, indices=sources, min_only=True)
             distance = np.vstack([distance, hair_distance])
+    if "beard" in grown and "mustache" in grown:  # a mustache takes a cheek only where no beard reaches it
+        cheeks = np.isin(regions, BEARDS_OF) & np.isfinite(distance[grown.index("beard")])
+        distance[grown.index("mustache"), cheeks] = np.inf
     joins = np.isfinite(distance[: len(grown)]).any(axis=0) & open_to
     # between the grown parts, distance counts in each part's own size (its seed's RMS radius): a full beard's cheeks
     # lie nearer the mustache's ends than the beard zone's edge, yet are the beard's; the hair contests by plain distance
