@@ -216,7 +216,7 @@ def extend_parts(
     is seen; a Gaussian looks like it when it lies at least ``settings.contrast`` from the skin's look and nearer to
     the part's than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
     they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
-    mustache meeting a goatee splits where they meet, and a full beard's cheeks stay beard);
+    mustache meeting a goatee splits where they meet, and a full beard's jaw stays beard);
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
     collar), never from the eyes or another facial-hair part, and a beard never from the nose; a mustache takes a
     cheek only where no beard reaches it (a full beard covers the cheeks). A seed keeps only its
@@ -290,8 +290,8 @@ def extend_parts(
         cheeks = np.isin(regions, BEARDS_OF) & np.isfinite(distance[grown.index("beard")])
         distance[grown.index("mustache"), cheeks] = np.inf
     joins = np.isfinite(distance[: len(grown)]).any(axis=0) & open_to
-    # between the grown parts, distance counts in each part's own size (its seed's RMS radius): a full beard's cheeks
-    # lie nearer the mustache's ends than the beard zone's edge, yet are the beard's; the hair contests by plain distance
+    # between the grown parts, distance counts in each part's own size (its seed's RMS radius): a full beard's jaw
+    # lies nearer the mustache's ends than the beard zone's edge, yet is the beard's; the hair contests by plain distance
     radius = np.array([_radius(positions[member_of[p]]) for p in grown])
     nearest = np.argmin(distance[: len(grown)] / radius[:, None], axis=0)
     if len(distance) > len(grown):
