@@ -204,6 +204,59 @@ def test_a_jaw_outline_apart_from_the_goatee_in_its_zone_is_not_beard():
     assert not (beard & outline).any()
 
 
+def _with_hair_at_the_side(positions, colours, regions, strand):
+    """The flat face with a scalp down its left side (x < 6 mm, above the beard zone), its hair dark, and a ``strand``
+    of it hanging on into the beard zone; the scalp's hair is its own segment (channel 3), as the hair stage makes it."""
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    scalp = (x < 6) & (y >= 24)
+    regions[scalp] = "scalp"
+    colours[scalp | strand] = HAIR_RGB
+    return scalp
+
+
+def _split_then_grow_with_hair(positions, colours, regions, scalp):
+    """:func:`_split_then_grow` with the scalp's hair named ``hair``, as the segment pipeline names it."""
+    named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin", "scalp": "hair"}
+    parts = np.array([named_as.get(r, r) for r in regions], dtype=object)
+    channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)
+    channels[scalp] = 3
+    clusters = np.zeros(len(regions), dtype=np.int32)
+    seen = np.ones(len(regions))
+    settings = SplitSettings(min_size=10, strand_min_opacity=0.0)
+    looks = unlike_skin(colours, seen, regions, settings.grow.contrast)
+    channels, clusters, named = split_parts(
+        channels, clusters, parts, {"beard", "mustache"}, settings, colours, seen, looks_like_hair=looks
+    )
+    named["hair"] = (3, 0)
+    channels, clusters, _ = extend_parts(channels, clusters, named, positions, colours, seen, None, regions, settings.grow, 10)
+    return (channels == named["beard"][0]) & (clusters == named["beard"][1])
+
+
+def test_a_strand_of_hair_hanging_into_the_beard_zone_is_not_a_soul_patchs_beard():
+    # p2-1's soul-patch variant: a strand of his hair hangs from the scalp into the beard zone (27 Gaussians) beside
+    # the soul patch (26); by size alone both seeded the beard, and the beard named was half hair
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    strand = (x >= 6) & (x < 9) & (y >= 14) & (y < 24)  # 30 Gaussians, joined to the scalp's hair
+    patch = (x >= 27) & (x < 33) & (y >= 14) & (y < 18)  # 24 Gaussians below the lower lip
+    scalp = _with_hair_at_the_side(positions, colours, regions, strand)
+    colours[patch] = HAIR_RGB
+    beard = _split_then_grow_with_hair(positions, colours, regions, scalp)
+    assert (beard == patch).all(), f"{int((beard & strand).sum())} of the strand named beard"
+
+
+def test_a_full_beard_joined_to_the_hair_at_its_sideburn_is_all_beard():
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    speck = (x >= 50) & (x < 52) & (y >= 2) & (y < 4)  # a dark speck apart from it, in the zone too
+    beard_truth = (x >= 6) & (x < 40) & (y >= 6) & (y < 24) & ~((x >= 20) & (x < 40) & (y >= 18))  # up to the scalp
+    scalp = _with_hair_at_the_side(positions, colours, regions, beard_truth)
+    colours[speck] = HAIR_RGB
+    beard = _split_then_grow_with_hair(positions, colours, regions, scalp)
+    assert beard[beard_truth].all(), f"{int((beard_truth & ~beard).sum())} of the beard not named beard"
+    assert not beard[scalp].any()
+
+
 def test_a_beard_never_grows_onto_the_nose():
     positions, colours, regions, _ = _face(shaved=True)
     x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3

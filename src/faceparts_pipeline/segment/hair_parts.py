@@ -185,15 +185,33 @@ def tails_to_mustache(
     return channels, clusters
 
 
-def main_pieces(positions: np.ndarray, members: np.ndarray, reach: float, neighbours: int, share: float) -> np.ndarray:
-    """Which of ``members`` (a mask) lie in a piece, joined within ``reach``, of at least ``share`` of the largest."""
+def main_pieces(
+    positions: np.ndarray,
+    members: np.ndarray,
+    reach: float,
+    neighbours: int,
+    share: float,
+    hair: np.ndarray | None = None,
+) -> np.ndarray:
+    """Which of ``members`` (a mask) lie in a piece, joined within ``reach``, of at least ``share`` of the largest.
+
+    Given ``hair`` (a mask), a piece within ``reach`` of it must also be a ``share`` larger than every piece apart
+    from it: a strand hanging into the zone from the hair is the hair's, cut off by the zone, beside a small part
+    (p2-1's soul patch, 26 Gaussians, and a strand of his hair, 27), while a full beard joined to the hair at its
+    sideburns is the largest piece by far.
+    """
     on = np.flatnonzero(members)
     keep = np.zeros(len(members), dtype=bool)
     if not len(on):
         return keep
     _, piece = connected_components(reach_graph(positions, on, neighbours, reach), directed=False)
     sizes = np.bincount(piece)
-    keep[on] = sizes[piece] >= share * sizes.max()
+    main = sizes >= share * sizes.max()
+    if hair is not None and np.any(hair):
+        gap, _ = cKDTree(positions[np.asarray(hair, dtype=bool)]).query(positions[on], distance_upper_bound=reach * 1.0001)
+        touches = np.bincount(piece, weights=np.isfinite(gap), minlength=len(sizes)) > 0
+        main &= ~touches | (share * sizes >= sizes[~touches].max(initial=0))
+    keep[on] = main[piece]
     return keep
 
 
@@ -220,7 +238,8 @@ def extend_parts(
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
     collar), never from the eyes or another facial-hair part, and a beard never from the nose; a mustache takes a
     cheek only where no beard reaches it (a full beard covers the cheeks). A seed keeps only its
-    main pieces (``settings.piece_share``): what else is dark in the zone, apart from them, is not the part.
+    main pieces (``settings.piece_share``): what else is dark in the zone, apart from them, is not the part, nor is
+    a strand hanging into the zone from the hair unless it outweighs the pieces apart from the hair (:func:`main_pieces`).
     A grown part whose Gaussians lie, by their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the
     skin's look, or the hair nearer than ``settings.hair_contrast``, is returned among the unlike ones: shading or a
     bald scalp, not hair.
@@ -238,7 +257,7 @@ def extend_parts(
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
     reach = settings.reach * spacing(positions)
     for p in grown:  # the seed's small pieces apart from the part are not it: one unnamed segment
-        kept = main_pieces(positions, member_of[p], reach, settings.neighbours, settings.piece_share)
+        kept = main_pieces(positions, member_of[p], reach, settings.neighbours, settings.piece_share, member_of.get("hair"))
         apart = member_of[p] & ~kept
         if apart.any():
             c = named[p][0]
