@@ -62,7 +62,8 @@ class HairSettings:
     # a grown part's seed keeps only its pieces (joined within ``reach``) of at least this share of its largest: the
     # zone also holds what is dark beside the part (p2-1's ink jaw lines, a strand of hair). Chosen on p2-1's styles
     # (nyx's do not move over 0.375-1): the same from 0.45 to 0.75 (-25% / +25%); at 0.375 a jaw line seeds again
-    # (his goatee 0.37 -> 0.30), at 1 only the largest seeds (on his soul-patch variant a strand of his hair)
+    # (his goatee 0.37 -> 0.30), at 1 only the largest seeds (on his soul-patch variant a strand of his hair). A piece
+    # within ``reach`` of the hair must also be this share larger than every piece apart from it (main_pieces)
     piece_share: float = code_only(0.6, ge=0, le=1)
 
 
