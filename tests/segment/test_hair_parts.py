@@ -135,11 +135,14 @@ def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_ru
     assert np.array_equal(np.flatnonzero(beard), np.arange(60, 85))  # the blond strands, and the pale chin stays skin
 
 
-def _split_then_grow(positions, colours, regions, min_size: int = 10):
-    """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on."""
+def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None):
+    """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on. Given
+    ``scalp`` (a mask), its Gaussians are the hair segment (channel 3), named ``hair`` as the hair stage names it."""
     named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin"}  # as conf's segment.semantic
     parts = np.array([named_as.get(r, r) for r in regions], dtype=object)
     channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)  # clustering put the dark strands apart
+    if scalp is not None:
+        channels[scalp] = 3
     clusters = np.zeros(len(regions), dtype=np.int32)
     seen = np.ones(len(regions))
     settings = SplitSettings(min_size=min_size, strand_min_opacity=0.0)
@@ -147,6 +150,8 @@ def _split_then_grow(positions, colours, regions, min_size: int = 10):
     channels, clusters, named = split_parts(
         channels, clusters, parts, {"beard", "mustache"}, settings, colours, seen, looks_like_hair=looks
     )
+    if scalp is not None:
+        named["hair"] = (3, 0)
     channels, clusters, unlike = extend_parts(
         channels, clusters, named, positions, colours, seen, None, regions, settings.grow, min_size
     )
@@ -214,24 +219,6 @@ def _with_hair_at_the_side(positions, colours, regions, strand):
     return scalp
 
 
-def _split_then_grow_with_hair(positions, colours, regions, scalp):
-    """:func:`_split_then_grow` with the scalp's hair named ``hair``, as the segment pipeline names it."""
-    named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin", "scalp": "hair"}
-    parts = np.array([named_as.get(r, r) for r in regions], dtype=object)
-    channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)
-    channels[scalp] = 3
-    clusters = np.zeros(len(regions), dtype=np.int32)
-    seen = np.ones(len(regions))
-    settings = SplitSettings(min_size=10, strand_min_opacity=0.0)
-    looks = unlike_skin(colours, seen, regions, settings.grow.contrast)
-    channels, clusters, named = split_parts(
-        channels, clusters, parts, {"beard", "mustache"}, settings, colours, seen, looks_like_hair=looks
-    )
-    named["hair"] = (3, 0)
-    channels, clusters, _ = extend_parts(channels, clusters, named, positions, colours, seen, None, regions, settings.grow, 10)
-    return (channels == named["beard"][0]) & (clusters == named["beard"][1])
-
-
 def test_a_strand_of_hair_hanging_into_the_beard_zone_is_not_a_soul_patchs_beard():
     # p2-1's soul-patch variant: a strand of his hair hangs from the scalp into the beard zone (27 Gaussians) beside
     # the soul patch (26); by size alone both seeded the beard, and the beard named was half hair
@@ -241,7 +228,8 @@ def test_a_strand_of_hair_hanging_into_the_beard_zone_is_not_a_soul_patchs_beard
     patch = (x >= 27) & (x < 33) & (y >= 14) & (y < 18)  # 24 Gaussians below the lower lip
     scalp = _with_hair_at_the_side(positions, colours, regions, strand)
     colours[patch] = HAIR_RGB
-    beard = _split_then_grow_with_hair(positions, colours, regions, scalp)
+    channels, clusters, named = _split_then_grow(positions, colours, regions, scalp=scalp)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
     assert (beard == patch).all(), f"{int((beard & strand).sum())} of the strand named beard"
 
 
@@ -252,7 +240,8 @@ def test_a_full_beard_joined_to_the_hair_at_its_sideburn_is_all_beard():
     beard_truth = (x >= 6) & (x < 40) & (y >= 6) & (y < 24) & ~((x >= 20) & (x < 40) & (y >= 18))  # up to the scalp
     scalp = _with_hair_at_the_side(positions, colours, regions, beard_truth)
     colours[speck] = HAIR_RGB
-    beard = _split_then_grow_with_hair(positions, colours, regions, scalp)
+    channels, clusters, named = _split_then_grow(positions, colours, regions, scalp=scalp)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
     assert beard[beard_truth].all(), f"{int((beard_truth & ~beard).sum())} of the beard not named beard"
     assert not beard[scalp].any()
 

@@ -209,8 +209,8 @@ def main_pieces(
     sizes = np.bincount(piece)
     main = sizes >= share * sizes.max()
     if hair is not None and np.any(hair):
-        gap, _ = cKDTree(positions[np.asarray(hair, dtype=bool)]).query(positions[on], distance_upper_bound=reach * 1.0001)
-        touches = np.bincount(piece, weights=np.isfinite(gap), minlength=len(sizes)) > 0
+        gap, _ = cKDTree(positions[np.asarray(hair, dtype=bool)]).query(positions[on])
+        touches = np.bincount(piece, weights=gap <= reach, minlength=len(sizes)) > 0
         main &= ~touches | (share * sizes >= sizes[~touches].max(initial=0))
     keep[on] = main[piece]
     return keep
