@@ -256,3 +256,41 @@ def test_a_beard_never_grows_onto_the_nose():
     beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
     assert beard[line & (regions == "beard_zone")].all()
     assert not beard[regions == "nose"].any()
+
+
+WHITE_RGB = (0.96, 0.95, 0.93)
+
+
+def test_a_grey_beard_of_dark_and_white_strands_is_all_beard_down_over_the_collar():
+    # a grey beard mixes dark strands and white ones, on either side of the skin's lightness: one median of its seed
+    # lies with one kind (or between them), and the beard grew on through that kind alone
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    regions[y < 8] = "clothing"
+    colours[regions == "clothing"] = (0.20, 0.30, 0.65)  # a blue shirt
+    beard_truth = (x >= 20) & (x < 40) & (y >= 2) & (y < 22)  # from the chin down onto the collar
+    white = beard_truth & ((np.round(x) + np.round(y)) % 2 == 1)
+    colours[beard_truth] = HAIR_RGB
+    colours[white] = WHITE_RGB
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    on_collar = beard_truth & (regions == "clothing")
+    assert beard[on_collar & white].all(), f"{int((on_collar & white & ~beard).sum())} white strands on the collar missed"
+    too_many, missing = int((beard & ~beard_truth).sum()), int((beard_truth & ~beard).sum())
+    assert (beard == beard_truth).all(), f"{too_many} too many, {missing} missing"
+
+
+def test_a_dark_goatees_few_highlights_do_not_grow_it_over_the_lips_highlights():
+    # a dark goatee's seed holds a few Gaussians lighter than the skin (highlights): they are no look of the beard's
+    # own, or it would grow on over every bright Gaussian near it (here the lower lip's sheen)
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    goatee = (x >= 24) & (x < 36) & (y >= 6) & (y < 24)
+    highlights = goatee & (y >= 10) & (y < 11) & (x >= 28) & (x < 31)  # 3 of the goatee's 216
+    sheen = (regions == "lips") & (y >= 24) & (y < 26) & (x >= 24) & (x < 36)  # where the goatee meets the lip
+    colours[goatee] = HAIR_RGB
+    colours[highlights | sheen] = WHITE_RGB
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    assert beard[goatee & ~highlights].all()
+    assert not beard[sheen].any(), f"{int((beard & sheen).sum())} of the lip's sheen named beard"

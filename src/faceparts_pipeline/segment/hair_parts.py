@@ -60,10 +60,13 @@ class HairSettings:
     # a few strands in its zone); it is named only once grown to the segments' smallest size
     seed_min: int = code_only(3, ge=1)
     # a grown part's seed keeps only its pieces (joined within ``reach``) of at least this share of its largest: the
-    # zone also holds what is dark beside the part (p2-1's ink jaw lines, a strand of hair). Chosen on p2-1's styles
-    # (nyx's do not move over 0.375-1): the same from 0.45 to 0.75 (-25% / +25%); at 0.375 a jaw line seeds again
-    # (his goatee 0.37 -> 0.30), at 1 only the largest seeds (on his soul-patch variant a strand of his hair). A piece
-    # within ``reach`` of the hair must also be this share larger than every piece apart from it (main_pieces)
+    # zone also holds what is dark beside the part (p2-1's ink jaw lines, a strand of hair). A piece within ``reach``
+    # of the hair must also be this share larger than every piece apart from it (main_pieces). The seeds' Gaussians
+    # lighter (darker) than the skin are a look of the parts only where they weigh this share of the others
+    # (lightness_sides: p2-1's grey beard's white strands, 0.98 of his dark ones; not his goatee's highlights, 0.09,
+    # at most 0.27 on his variants). Chosen on p2-1's styles (nyx's pieces do not move over 0.375-1): no part moves
+    # from 0.45 to 0.75 (-25% / +25%); at 0.375 nyx's grey beard's darker strands (0.39) count too, and it rises; at 1
+    # only the largest piece seeds (on his soul-patch variant a strand of his hair)
     piece_share: float = code_only(0.6, ge=0, le=1)
 
 
@@ -138,6 +141,32 @@ def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
     median; ``np.percentile(..., weights=)`` needs the inverted-CDF method, which this is)."""
     values = np.asarray(values, dtype=np.float64)
     return np.percentile(values, 50, axis=0, weights=np.asarray(weights, dtype=np.float64), method="inverted_cdf")
+
+
+def lightness_sides(shows: np.ndarray, weight: np.ndarray, seeds: np.ndarray, skin: np.ndarray, share: float) -> np.ndarray:
+    """Which sides of the skin's lightness (darker, lighter) a head's facial hair shows: those its seeds (a mask, the
+    beard's and the mustache's together) weigh at least ``share`` of the other side.
+
+    A grey beard is dark and white strands (p2-1's: 0.98 of each other by seen weight), a blond one lighter than the
+    skin with darker strands among them (nyx's: 0.35); a dark beard's few highlights, skin as light as his white skin
+    can be, are no side of their own (p2-1's own goatee: 0.09; at most 0.27 on his test-bed variants). Pooled over the
+    head's parts, since a beard and its mustache are one colour.
+    """
+    seeds = np.asarray(seeds, dtype=bool)
+    darker = shows[:, 0] < skin[0]
+    mass = np.array([weight[seeds & darker].sum(), weight[seeds & ~darker].sum()])
+    return (mass > 0) & (mass >= share * mass.max())
+
+
+def part_looks(shows: np.ndarray, weight: np.ndarray, members: np.ndarray, skin: np.ndarray, sides: np.ndarray) -> np.ndarray:
+    """A part's looks (k x 3 CIELAB): the seen-weighted median of its Gaussians on each of the head's ``sides`` of the
+    skin's lightness (:func:`lightness_sides`). One median over a grey beard lies between its dark and white strands,
+    on the skin's shading, and moves from one to the other with a single strand."""
+    members = np.asarray(members, dtype=bool)
+    darker = shows[:, 0] < skin[0]
+    on = [members & side for side, kept in zip((darker, ~darker), sides, strict=True) if kept]
+    on = [side for side in on if side.any()] or [members]
+    return np.array([weighted_median(shows[side], weight[side]) for side in on])
 
 
 def skin_reference(regions: np.ndarray) -> np.ndarray:
@@ -231,9 +260,10 @@ def extend_parts(
     """New ``(channel, cluster)``: each facial-hair part that its zone cut out grows on along the surface through the
     Gaussians that look like it, wherever they lie; and the parts that do not differ in look from the skin.
 
-    A part's look is the median colour its Gaussians show over the skin (``seen`` opacity), each counted by how much it
-    is seen; a Gaussian looks like it when it lies at least ``settings.contrast`` from the skin's look and nearer to
-    the part's than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
+    A part's looks are the median colours its Gaussians show over the skin (``seen`` opacity), each counted by how much
+    it is seen, of those darker than the skin and of those lighter (:func:`part_looks`: a grey beard is both); a
+    Gaussian looks like it when it lies at least ``settings.contrast`` from the skin's look and nearer to one of the
+    part's looks than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
     they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
     mustache meeting a goatee splits where they meet, and a full beard's jaw stays beard);
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
@@ -280,8 +310,11 @@ def extend_parts(
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)
     contrast = np.linalg.norm(shows - skin, axis=1)
     hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
-    # a part's look: the median of what its Gaussians show, each counted by how much it is seen (a hidden one barely)
-    core = {p: weighted_median(shows[member_of[p]], weight[member_of[p]]) for p in hair_parts}
+    # a part's looks: the medians of what its Gaussians show, each counted by how much it is seen (a hidden one barely),
+    # on either side of the skin's lightness: a grey beard is dark and white strands
+    seeds = np.any([member_of[p] for p in grown], axis=0) if grown else np.zeros(len(regions), dtype=bool)
+    sides = lightness_sides(shows, weight, seeds, skin, settings.piece_share)
+    looks_of = {p: part_looks(shows, weight, member_of[p], skin, sides) for p in grown if p in hair_parts}
     # the parts that grow and the hair are judged by their look; the brows are not grown, and keep their own rules
     # (strand_darker, fill-in): judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
     judged = [p for p in hair_parts if p in grown or p == "hair"]
@@ -294,7 +327,8 @@ def extend_parts(
         if p in unlike:
             continue
         looks_like = open_to & ~np.isin(regions, BARE_OF.get(p, ())) & (contrast >= settings.contrast)
-        looks_like &= np.linalg.norm(shows - core[p], axis=1) < to_reference
+        nearest_look = np.min(np.linalg.norm(shows[:, None, :] - looks_of[p][None], axis=2), axis=1)
+        looks_like &= nearest_look < to_reference
         nodes = np.flatnonzero(looks_like | member_of[p])
         graph = reach_graph(positions, nodes, settings.neighbours, reach)
         distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
