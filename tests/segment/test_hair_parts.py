@@ -180,11 +180,17 @@ def test_a_few_stray_dark_gaussians_in_the_mustache_zone_name_no_mustache():
     assert "mustache" not in named
 
 
-def test_a_goatee_down_over_the_collar_is_all_beard_and_the_collar_stays_clothing():
+def _face_over_a_collar():
+    """The clean-shaven flat face with a blue shirt's collar below the chin (y < 8 mm); also its x, y in mm."""
     positions, colours, regions, _ = _face(shaved=True)
     x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
     regions[y < 8] = "clothing"
-    colours[regions == "clothing"] = (0.20, 0.30, 0.65)  # a blue shirt
+    colours[regions == "clothing"] = (0.20, 0.30, 0.65)
+    return positions, colours, regions, x, y
+
+
+def test_a_goatee_down_over_the_collar_is_all_beard_and_the_collar_stays_clothing():
+    positions, colours, regions, x, y = _face_over_a_collar()
     goatee = (x >= 25) & (x < 35) & (y >= 2) & (y < 22)  # from the chin down onto the collar
     colours[goatee] = HAIR_RGB
     assert ((regions == "clothing") & goatee).sum() >= 40
@@ -264,10 +270,7 @@ WHITE_RGB = (0.96, 0.95, 0.93)
 def test_a_grey_beard_of_dark_and_white_strands_is_all_beard_down_over_the_collar():
     # a grey beard mixes dark strands and white ones, on either side of the skin's lightness: one median of its seed
     # lies with one kind (or between them), and the beard grew on through that kind alone
-    positions, colours, regions, _ = _face(shaved=True)
-    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
-    regions[y < 8] = "clothing"
-    colours[regions == "clothing"] = (0.20, 0.30, 0.65)  # a blue shirt
+    positions, colours, regions, x, y = _face_over_a_collar()
     beard_truth = (x >= 20) & (x < 40) & (y >= 2) & (y < 22)  # from the chin down onto the collar
     white = beard_truth & ((np.round(x) + np.round(y)) % 2 == 1)
     colours[beard_truth] = HAIR_RGB
