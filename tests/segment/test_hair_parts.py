@@ -297,3 +297,25 @@ def test_a_dark_goatees_few_highlights_do_not_grow_it_over_the_lips_highlights()
     beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
     assert beard[goatee & ~highlights].all()
     assert not beard[sheen].any(), f"{int((beard & sheen).sum())} of the lip's sheen named beard"
+
+
+GREY_HAIR_RGB = (0.45, 0.43, 0.42)
+
+
+def test_a_black_chin_strap_up_to_grey_hair_is_all_beard_and_the_hair_stays_hair():
+    # p2-1's chin strap: clustering files its sideburns with his (greyer) hair, which reaches them from the scalp
+    # first; where the beard and the hair differ in look, what both reach goes by look
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    scalp = (x < 6) & (y >= 24)
+    regions[scalp] = "scalp"
+    strap = ((x >= 6) & (x < 12) & (y >= 6) & (y < 36)) | ((x >= 6) & (x < 54) & (y >= 6) & (y < 10))
+    colours[scalp] = GREY_HAIR_RGB
+    colours[strap] = HAIR_RGB
+    sideburn = strap & (y >= 20)
+    assert ((regions != "beard_zone") & strap).sum() >= 60
+    channels, clusters, named = _split_then_grow(positions, colours, regions, scalp=scalp | sideburn)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    hair = (channels == named["hair"][0]) & (clusters == named["hair"][1])
+    assert (beard == strap).all(), f"{int((beard & ~strap).sum())} too many, {int((strap & ~beard).sum())} missing"
+    assert hair[scalp].all()

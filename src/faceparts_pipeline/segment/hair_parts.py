@@ -44,7 +44,10 @@ class HairSettings:
     """``segment.split.grow``: what a part must look like, and how it grows."""
 
     enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
-    contrast: float = setting(12.5, gt=0)  # CIELAB units from the skin's look that a hair part, and its growth, must reach
+    # CIELAB units from the skin's look that a hair part, and its growth, must reach; also how far apart a part's look and
+    # the hair's must lie for what both reach to go by look. Chosen on nyx's test-bed styles, checked on p2-1's: holds
+    # only 12.5-13.125 (docs/testbed.md: a soul patch beside a strand of hair below, a chin strap on a sparse jaw above)
+    contrast: float = setting(12.5, gt=0)
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
     # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
@@ -271,6 +274,9 @@ def extend_parts(
     cheek only where no beard reaches it (a full beard covers the cheeks). A seed keeps only its
     main pieces (``settings.piece_share``): what else is dark in the zone, apart from them, is not the part, nor is
     a strand hanging into the zone from the hair unless it outweighs the pieces apart from the hair (:func:`main_pieces`).
+    The hair contests what it holds off the scalp by plain distance from the scalp; where a part's looks all lie
+    ``settings.contrast`` or more from the hair's (a black chin strap under grey hair), what both reach goes to the
+    nearer look instead: clustering files a chin strap's sideburns with the hair, which reaches them first.
     A grown part whose Gaussians lie, by their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the
     skin's look, or the hair nearer than ``settings.hair_contrast``, is returned among the unlike ones: shading or a
     bald scalp, not hair.
@@ -323,12 +329,13 @@ def extend_parts(
     if not grown:  # no beard or mustache seeded (a clean-shaven head): nothing grows, the unlike parts are still named
         return channels, clusters, unlike
     distance = np.full((len(grown), len(positions)), np.inf)
+    to_look = {}  # per grown part: how far each Gaussian's look lies from the nearest of the part's looks
     for i, p in enumerate(grown):
         if p in unlike:
             continue
         looks_like = open_to & ~np.isin(regions, BARE_OF.get(p, ())) & (contrast >= settings.contrast)
-        nearest_look = np.min(np.linalg.norm(shows[:, None, :] - looks_of[p][None], axis=2), axis=1)
-        looks_like &= nearest_look < to_reference
+        to_look[p] = np.min(np.linalg.norm(shows[:, None, :] - looks_of[p][None], axis=2), axis=1)
+        looks_like &= to_look[p] < to_reference
         nodes = np.flatnonzero(looks_like | member_of[p])
         graph = reach_graph(positions, nodes, settings.neighbours, reach)
         distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
@@ -349,7 +356,17 @@ def extend_parts(
     radius = np.array([_radius(positions[member_of[p]]) for p in grown])
     nearest = np.argmin(distance[: len(grown)] / radius[:, None], axis=0)
     if len(distance) > len(grown):
-        nearest = np.where(distance[len(grown)] < distance[nearest, np.arange(len(positions))], len(grown), nearest)
+        hair_wins = distance[len(grown)] < distance[nearest, np.arange(len(positions))]
+        scalp = member_of["hair"] & (regions == "scalp")
+        if scalp.any():  # where a part and the hair differ in look (a black chin strap, grey hair), what both reach goes by look
+            hair_look = weighted_median(shows[scalp], weight[scalp])
+            to_hair = np.linalg.norm(shows - hair_look, axis=1)
+            for i, p in enumerate(grown):
+                if p in unlike or np.min(np.linalg.norm(looks_of[p] - hair_look, axis=1)) < settings.contrast:
+                    continue
+                both = (nearest == i) & np.isfinite(distance[i]) & np.isfinite(distance[len(grown)])
+                hair_wins = np.where(both, to_hair < to_look[p], hair_wins)
+        nearest = np.where(hair_wins, len(grown), nearest)
     for i, p in enumerate(grown):
         take = joins & (nearest == i)
         channels[take], clusters[take] = named[p]
