@@ -46,7 +46,7 @@ class HairSettings:
     enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
     # CIELAB units from the skin's look that a hair part, and its growth, must reach; also how far apart a part's look and
     # the hair's must lie for what both reach to go by look. Chosen on nyx's test-bed styles, checked on p2-1's: holds
-    # only 12.5-13.125 (docs/testbed.md: a soul patch beside a strand of hair below, a chin strap on a sparse jaw above)
+    # only 12.5-13.125 (docs/testbed.md: p2-1's soul patch below, his chin strap on a sparse jaw and a blond mustache above)
     contrast: float = setting(12.5, gt=0)
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
