@@ -307,11 +307,9 @@ def test_a_black_chin_strap_up_to_grey_hair_is_all_beard_and_the_hair_stays_hair
     # first; where the beard and the hair differ in look, what both reach goes by look
     positions, colours, regions, _ = _face(shaved=True)
     x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
-    scalp = (x < 6) & (y >= 24)
-    regions[scalp] = "scalp"
     strap = ((x >= 6) & (x < 12) & (y >= 6) & (y < 36)) | ((x >= 6) & (x < 54) & (y >= 6) & (y < 10))
+    scalp = _with_hair_at_the_side(positions, colours, regions, strap)
     colours[scalp] = GREY_HAIR_RGB
-    colours[strap] = HAIR_RGB
     sideburn = strap & (y >= 20)
     assert ((regions != "beard_zone") & strap).sum() >= 60
     channels, clusters, named = _split_then_grow(positions, colours, regions, scalp=scalp | sideburn)
