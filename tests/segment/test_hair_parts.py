@@ -135,16 +135,17 @@ def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_ru
     assert np.array_equal(np.flatnonzero(beard), np.arange(60, 85))  # the blond strands, and the pale chin stays skin
 
 
-def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None):
+def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None, seen=None):
     """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on. Given
-    ``scalp`` (a mask), its Gaussians are the hair segment (channel 3), named ``hair`` as the hair stage names it."""
+    ``scalp`` (a mask), its Gaussians are the hair segment (channel 3), named ``hair`` as the hair stage names it;
+    ``seen``: how much of each Gaussian shows (all of each where None)."""
     named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin"}  # as conf's segment.semantic
     parts = np.array([named_as.get(r, r) for r in regions], dtype=object)
     channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)  # clustering put the dark strands apart
     if scalp is not None:
         channels[scalp] = 3
     clusters = np.zeros(len(regions), dtype=np.int32)
-    seen = np.ones(len(regions))
+    seen = np.ones(len(regions)) if seen is None else seen
     settings = SplitSettings(min_size=min_size, strand_min_opacity=0.0)
     looks = unlike_skin(colours, seen, regions, settings.grow.contrast)
     channels, clusters, named = split_parts(
@@ -213,6 +214,25 @@ def test_a_jaw_outline_apart_from_the_goatee_in_its_zone_is_not_beard():
     beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
     assert (beard == goatee).all(), f"{int((beard & outline).sum())} of the outline named beard"
     assert not (beard & outline).any()
+
+
+def test_a_faint_stroke_of_shading_beside_a_small_soul_patch_is_not_its_beard_however_many_gaussians_it_holds():
+    # p2-1's ink beside his soul patch: as the contrast bar falls, the stroke in the beard zone holds as many
+    # Gaussians as the patch, or more, at half their opacity; by count it seeded the beard and the patch fell out
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    patch = (x >= 27) & (x < 33) & (y >= 14) & (y < 18)  # 24 opaque Gaussians below the lower lip
+    stroke = (x >= 2) & (x < 5) & (y >= 4) & (y < 20)  # 48, a quarter seen, 22 mm from it
+    colours[patch | stroke] = HAIR_RGB
+    seen = np.where(stroke, 0.25, 1.0)
+    shown = seen_colour(colours[stroke], seen[stroke], lab(np.array([SKIN_RGB]))[0])
+    assert np.linalg.norm(shown - lab(np.array([SKIN_RGB]))[0], axis=1).min() > HairSettings().contrast  # unlike skin
+    assert stroke.sum() == 2 * patch.sum()
+    channels, clusters, named = _split_then_grow(positions, colours, regions, seen=seen)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    assert (beard == patch).all(), (
+        f"{int((beard & stroke).sum())} of the stroke named beard, {int((patch & ~beard).sum())} of the patch not"
+    )
 
 
 def _with_hair_at_the_side(positions, colours, regions, strand):

@@ -46,7 +46,7 @@ class HairSettings:
     enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
     # CIELAB units from the skin's look that a hair part, and its growth, must reach; also how far apart a part's look and
     # the hair's must lie for what both reach to go by look. Chosen on nyx's test-bed styles, checked on p2-1's: holds
-    # only 12.5-13.125 (docs/testbed.md: p2-1's soul patch below, his chin strap on a sparse jaw and a blond mustache above)
+    # only 11.875-13.125 (docs/testbed.md: p2-1's soul patch below, his chin strap on a sparse jaw and a blond mustache above)
     contrast: float = setting(12.5, gt=0)
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
@@ -62,10 +62,11 @@ class HairSettings:
     # a grown part's seed in its zone needs only this many Gaussians (a pencil mustache sits mostly in the lips region,
     # a few strands in its zone); it is named only once grown to the segments' smallest size
     seed_min: int = code_only(3, ge=1)
-    # a grown part's seed keeps only its pieces (joined within ``reach``) of at least this share of its largest: the
-    # zone also holds what is dark beside the part (p2-1's ink jaw lines, a strand of hair). A piece within ``reach``
-    # of the hair must also be this share larger than every piece apart from it (main_pieces). The seeds' Gaussians
-    # lighter (darker) than the skin are a look of the parts only where they weigh this share of the others
+    # a grown part's seed keeps only its pieces (joined within ``reach``) of at least this share of its heaviest, a
+    # piece weighing how much its Gaussians are seen: the zone also holds what is dark beside the part (p2-1's ink jaw
+    # lines, a strand of hair). A piece within ``reach`` of the hair must also be this share heavier than every piece
+    # apart from it (main_pieces). The seeds' Gaussians lighter (darker) than the skin are a look of the parts only
+    # where they weigh this share of the others
     # (lightness_sides: p2-1's grey beard's white strands, 0.98 of his dark ones; not his goatee's highlights, 0.09,
     # at most 0.27 on his variants). Chosen on p2-1's styles (nyx's pieces do not move over 0.375-1): no part moves
     # from 0.45 to 0.75 (-25% / +25%); at 0.375 nyx's grey beard's darker strands (0.39) count too, and it rises; at 1
@@ -225,20 +226,24 @@ def main_pieces(
     neighbours: int,
     share: float,
     hair: np.ndarray | None = None,
+    weight: np.ndarray | None = None,
 ) -> np.ndarray:
     """Which of ``members`` (a mask) lie in a piece, joined within ``reach``, of at least ``share`` of the largest.
 
-    Given ``hair`` (a mask), a piece within ``reach`` of it must also be a ``share`` larger than every piece apart
-    from it: a strand hanging into the zone from the hair is the hair's, cut off by the zone, beside a small part
-    (p2-1's soul patch, 26 Gaussians, and a strand of his hair, 27), while a full beard joined to the hair at its
-    sideburns is the largest piece by far.
+    A piece weighs the sum of its members' ``weight`` (how much each is seen; a count where None): a faint stroke of
+    shading weighs little beside an opaque part, however many Gaussians the contrast bar lets into it (at a bar of
+    11.875 a stroke of p2-1's ink beside his soul patch holds 26 Gaussians, as many as the patch, and weighs 12.2 to
+    its 23.5). Given ``hair`` (a mask), a piece within ``reach`` of it must also be a ``share`` heavier than
+    every piece apart from it: a strand hanging into the zone from the hair is the hair's, cut off by the zone,
+    beside a small part (p2-1's soul patch, 26 Gaussians, and a strand of his hair, 27), while a full beard joined
+    to the hair at its sideburns is the largest piece by far.
     """
     on = np.flatnonzero(members)
     keep = np.zeros(len(members), dtype=bool)
     if not len(on):
         return keep
     _, piece = connected_components(reach_graph(positions, on, neighbours, reach), directed=False)
-    sizes = np.bincount(piece)
+    sizes = np.bincount(piece, weights=None if weight is None else np.asarray(weight, dtype=np.float64)[on])
     main = sizes >= share * sizes.max()
     if hair is not None and np.any(hair):
         gap, _ = cKDTree(positions[np.asarray(hair, dtype=bool)]).query(positions[on])
@@ -272,7 +277,8 @@ def extend_parts(
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
     collar), never from the eyes or another facial-hair part, and a beard never from the nose; a mustache takes a
     cheek only where no beard reaches it (a full beard covers the cheeks). A seed keeps only its
-    main pieces (``settings.piece_share``): what else is dark in the zone, apart from them, is not the part, nor is
+    main pieces (``settings.piece_share``, each weighed by how much its Gaussians are seen): what else is dark in
+    the zone, apart from them, is not the part (a faint stroke of shading however many Gaussians it holds), nor is
     a strand hanging into the zone from the hair unless it outweighs the pieces apart from the hair (:func:`main_pieces`).
     The hair contests what it holds off the scalp by plain distance from the scalp; where a part's looks all lie
     ``settings.contrast`` or more from the hair's (a black chin strap under grey hair), what both reach goes to the
@@ -293,8 +299,10 @@ def extend_parts(
     skin, shows, to_reference = looks
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
     reach = settings.reach * spacing(positions)
-    for p in grown:  # the seed's small pieces apart from the part are not it: one unnamed segment
-        kept = main_pieces(positions, member_of[p], reach, settings.neighbours, settings.piece_share, member_of.get("hair"))
+    weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)  # each Gaussian counted by how much it is seen
+    for p in grown:  # the seed's lighter pieces apart from the part are not it: one unnamed segment
+        hair = member_of.get("hair")
+        kept = main_pieces(positions, member_of[p], reach, settings.neighbours, settings.piece_share, hair, weight)
         apart = member_of[p] & ~kept
         if apart.any():
             c = named[p][0]
@@ -313,7 +321,6 @@ def extend_parts(
             open_to &= ~members
     if shown is not None:
         open_to &= np.asarray(shown) >= settings.min_seen
-    weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)
     contrast = np.linalg.norm(shows - skin, axis=1)
     hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
     # a part's looks: the medians of what its Gaussians show, each counted by how much it is seen (a hidden one barely),
