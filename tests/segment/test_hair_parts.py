@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from faceparts_pipeline.parameters import from_mapping
-from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, seen_colour, unlike_skin
+from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, reach_graph, seen_colour, unlike_skin
 from faceparts_pipeline.segment.region_split import SplitSettings, split_parts
 
 SKIN_RGB = (0.85, 0.68, 0.58)
@@ -97,6 +97,27 @@ def test_a_bald_clean_shaven_head_grows_nothing_and_its_skin_coloured_hair_is_no
     named = {"hair": (3, 0), "lips": (0, 0)}  # no beard or mustache was seeded
     out_channels, _, unlike = extend_parts(channels, clusters, named, positions, colours, np.ones(len(regions)), None, regions)
     assert unlike == {"hair"} and (out_channels == channels).all()
+
+
+def test_lips_that_no_view_mostly_shows_still_look_like_lips_and_are_no_hair():
+    # demo_04: no view shows 47% of its lips' Gaussians; shown over the skin at their seen opacity they look like skin,
+    # and a median over all of them took the lips' look for the skin's, so that the lips a view shows looked unlike it
+    regions = np.array(["nose"] * 100 + ["lips"] * 100, dtype=object)
+    colours = np.array([SKIN_RGB] * 100 + [LIPS_RGB] * 100)
+    hidden = np.arange(200) >= 140  # 60 of the lips' 100, behind the 40 a view shows
+    seen = np.where(hidden, 0.02, 1.0)
+    shown_lips = ~hidden & (regions == "lips")
+    contrast = HairSettings().contrast
+    assert unlike_skin(colours, seen, regions, contrast)[shown_lips].all()  # judged by the hidden ones, "hair"
+    assert not unlike_skin(colours, seen, regions, contrast, visible=~hidden)[shown_lips].any()
+
+
+def test_a_seed_of_one_gaussian_joins_nothing():
+    # a tiny test-bed head's horseshoe seeded its beard with a single Gaussian: the reach graph must still be built
+    positions = np.random.default_rng(0).normal(size=(20, 3))
+    graph = reach_graph(positions, np.array([7]), neighbours=6, cap=10.0)
+    assert graph.shape == (1, 1) and graph.nnz == 0
+    assert reach_graph(positions, np.arange(20), neighbours=6, cap=10.0).nnz >= 20 * 6
 
 
 def test_looks_are_compared_as_shown_over_the_skin():

@@ -98,6 +98,7 @@ def group_segments(
             opacity = seen_opacity(opacity, shown, elongation, semantic.min_elongation)
         grow = settings.grow if settings.grow.enabled else None
         growing = grow is not None and colours is not None and opacity is not None
+        visible = None if shown is None or grow is None else np.asarray(shown) >= grow.min_seen  # what a view shows
         channel, cluster, named = split_parts(
             channel,
             cluster,
@@ -108,7 +109,7 @@ def group_segments(
             opacity,
             elongation=elongation if growing else None,
             min_elongation=semantic.min_elongation,
-            looks_like_hair=unlike_skin(colours, opacity, regions, grow.contrast) if growing else None,
+            looks_like_hair=unlike_skin(colours, opacity, regions, grow.contrast, visible) if growing else None,
             skin=skin_reference(regions),
         )
         if settings.hair.enabled and (np.asarray(regions).astype(str) == "scalp").any():

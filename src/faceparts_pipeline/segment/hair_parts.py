@@ -57,7 +57,8 @@ class HairSettings:
     # 0.7; at 4 p2-1's chin strap falls 0.73 -> 0.62) ...
     neighbours: int = code_only(6, ge=1)
     reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings (holds 8-10)
-    # Gaussians no view shows this much of (inner surfaces) are never taken (test bed: 0.075-0.125 move no part by 0.05)
+    # Gaussians no view shows this much of (inner surfaces) are never taken, nor looked at for the skin's, clothing's and
+    # lips' looks (test bed: 0.075-0.125 move no part by 0.05)
     min_seen: float = code_only(0.1, ge=0, le=1)
     # a grown part's seed in its zone needs only this many Gaussians (a pencil mustache sits mostly in the lips region,
     # a few strands in its zone); it is named only once grown to the segments' smallest size
@@ -92,6 +93,8 @@ def reach_graph(positions: np.ndarray, members: np.ndarray, neighbours: int, cap
     points = positions[members]
     n = len(members)
     k = min(neighbours + 1, n)
+    if k < 2:  # a lone member (a seed of one Gaussian) has no neighbours to join
+        return csr_matrix((n, n))
     distance, index = cKDTree(points).query(points, k=k, distance_upper_bound=cap)
     rows = np.repeat(np.arange(n), k - 1)
     cols, d = index[:, 1:].ravel(), distance[:, 1:].ravel()
@@ -114,29 +117,43 @@ def seen_colour(colours: np.ndarray, seen: np.ndarray, skin: np.ndarray) -> np.n
     return alpha * lab(colours) + (1.0 - alpha) * skin
 
 
-def reference_looks(shows: np.ndarray, regions: np.ndarray) -> dict[str, np.ndarray]:
-    """The median shown colour of what hair is told apart from: skin, clothing, lips (those the head has)."""
-    return {
-        name: np.median(shows[np.isin(regions, z)], axis=0) for name, z in REFERENCE_ZONES.items() if np.isin(regions, z).any()
-    }
+def reference_looks(shows: np.ndarray, regions: np.ndarray, visible: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The median shown colour of what hair is told apart from: skin, clothing, lips (those the head has), over the
+    Gaussians some view shows (``visible``, where the zone has any): what no view shows is no look of the zone
+    (no view shows 47% of demo_04's lips; with them the beard and mustache grew over 22 of its lips, with the lips'
+    look taken without them over 18)."""
+    looks = {}
+    for name, z in REFERENCE_ZONES.items():
+        zone = np.isin(regions, z)
+        if visible is not None and (zone & visible).any():
+            zone &= visible
+        if zone.any():
+            looks[name] = np.median(shows[zone], axis=0)
+    return looks
 
 
-def unlike_skin(colours: np.ndarray, seen: np.ndarray, regions: np.ndarray, contrast: float) -> np.ndarray | None:
+def unlike_skin(
+    colours: np.ndarray, seen: np.ndarray, regions: np.ndarray, contrast: float, visible: np.ndarray | None = None
+) -> np.ndarray | None:
     """Which Gaussians show, over the skin, at least ``contrast`` (CIELAB) from each of the skin's, clothing's and lips'
-    looks: what may be hair whatever its colour (dark, blond, grey or red). None where the head has no skin regions."""
-    looks = shown_looks(colours, seen, regions)
+    looks (:func:`reference_looks`): what may be hair whatever its colour (dark, blond, grey or red). None where the
+    head has no skin regions."""
+    looks = shown_looks(colours, seen, regions, visible)
     return None if looks is None else looks[2] >= contrast
 
 
-def shown_looks(colours: np.ndarray, seen: np.ndarray, regions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def shown_looks(
+    colours: np.ndarray, seen: np.ndarray, regions: np.ndarray, visible: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """``(skin, shows, to_reference)``: the skin's CIELAB look, what each Gaussian shows over it, and how far that
-    lies from the nearest of the skin's, clothing's and lips' looks. None where the head has no skin regions."""
+    lies from the nearest of the skin's, clothing's and lips' looks (taken over the ``visible`` Gaussians,
+    :func:`reference_looks`). None where the head has no skin regions."""
     regions = np.asarray(regions).astype(str)
     skin = skin_look(colours, regions)
     if skin is None:
         return None
     shows = seen_colour(colours, seen, skin)
-    references = reference_looks(shows, regions)
+    references = reference_looks(shows, regions, visible)
     return skin, shows, np.min([np.linalg.norm(shows - ref, axis=1) for ref in references.values()], axis=0)
 
 
@@ -293,7 +310,7 @@ def extend_parts(
     grown = [p for p in settings.parts if p in named]
     if not [p for p in named if p in HAIR_PARTS]:
         return channels, clusters, set()
-    looks = shown_looks(colours, seen, regions)
+    looks = shown_looks(colours, seen, regions, None if shown is None else np.asarray(shown) >= settings.min_seen)
     if looks is None:
         return channels, clusters, set()
     skin, shows, to_reference = looks
