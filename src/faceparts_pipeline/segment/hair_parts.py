@@ -58,7 +58,8 @@ class HairSettings:
     neighbours: int = code_only(6, ge=1)
     reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings (holds 8-10)
     # Gaussians no view shows this much of (inner surfaces) are never taken, nor looked at for the skin's, clothing's and
-    # lips' looks (test bed: 0.075-0.125 move no part by 0.05)
+    # lips' looks (test bed: 0.075-0.125 keep every part that reaches 0.7; the largest move p2-1's bald variant's
+    # goatee, 0.56 -> 0.48 at 0.125)
     min_seen: float = code_only(0.1, ge=0, le=1)
     # a grown part's seed in its zone needs only this many Gaussians (a pencil mustache sits mostly in the lips region,
     # a few strands in its zone); it is named only once grown to the segments' smallest size
