@@ -311,16 +311,18 @@ def extend_parts(
     grown = [p for p in settings.parts if p in named]
     if not [p for p in named if p in HAIR_PARTS]:
         return channels, clusters, set()
-    looks = shown_looks(colours, seen, regions, None if shown is None else np.asarray(shown) >= settings.min_seen)
+    visible = None if shown is None else np.asarray(shown) >= settings.min_seen  # what some view shows
+    looks = shown_looks(colours, seen, regions, visible)
     if looks is None:
         return channels, clusters, set()
     skin, shows, to_reference = looks
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
     reach = settings.reach * spacing(positions)
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)  # each Gaussian counted by how much it is seen
-    for p in grown:  # the seed's lighter pieces apart from the part are not it: one unnamed segment
-        hair = member_of.get("hair")
-        kept = main_pieces(positions, member_of[p], reach, settings.neighbours, settings.piece_share, hair, weight)
+    for p in grown:  # the seed's pieces that weigh less, apart from the part, are not it: one unnamed segment
+        kept = main_pieces(
+            positions, member_of[p], reach, settings.neighbours, settings.piece_share, member_of.get("hair"), weight
+        )
         apart = member_of[p] & ~kept
         if apart.any():
             c = named[p][0]
@@ -337,8 +339,8 @@ def extend_parts(
             continue
         if p not in grown:
             open_to &= ~members
-    if shown is not None:
-        open_to &= np.asarray(shown) >= settings.min_seen
+    if visible is not None:
+        open_to &= visible
     contrast = np.linalg.norm(shows - skin, axis=1)
     hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
     # a part's looks: the medians of what its Gaussians show, each counted by how much it is seen (a hidden one barely),
