@@ -43,12 +43,13 @@ segment:
   split:                    # DEPARTURE: each of `parts`' face region becomes one segment, whatever its channels
     enabled: true
     parts: [left_eyebrow, right_eyebrow, left_eye, right_eye, lips, mustache, beard, clothing]
-    strand_darker: 0.3      # brows take only Gaussians this share darker than the skin (null: none); beard, mustache: grow.contrast
+    strand_darker: 0.3      # brows take only Gaussians this share darker than the skin (null: none); beard, mustache: grow.seed_contrast
     strand_min_opacity: 0.1875  # ... and at least this opaque (0: all)
     strand_seen: true       # ... judged as seen: a round splat's opacity x the share a view shows; false: raw opacity
     grow:                   # DEPARTURE: zones seed and name; the parts grow on through Gaussians that look like them
       enabled: true
-      contrast: 12.5        # CIELAB units from the skin a hair part, its seed and what it grows into, must reach
+      seed_contrast: 15.0   # CIELAB units from the skin a beard's or mustache's seed in its zone must reach ...
+      contrast: 12.5        # ... and what it grows into (a lower bar: hysteresis, so shading alone seeds nothing)
       parts: [mustache, beard]  # the parts that grow on
       hair_contrast: 7.5    # CIELAB units from the skin the hair must reach to be named hair (a bald scalp is skin)
     fill_in:                # DEPARTURE: a part takes what the face's renders show where it draws

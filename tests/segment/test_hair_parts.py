@@ -8,6 +8,7 @@ import pytest
 from faceparts_pipeline.parameters import from_mapping
 from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, reach_graph, seen_colour, unlike_skin
 from faceparts_pipeline.segment.region_split import SplitSettings, split_parts
+from faceparts_pipeline.segment.surface import face_adjacency
 
 SKIN_RGB = (0.85, 0.68, 0.58)
 HAIR_RGB = (0.12, 0.08, 0.06)
@@ -156,10 +157,10 @@ def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_ru
     assert np.array_equal(np.flatnonzero(beard), np.arange(60, 85))  # the blond strands, and the pale chin stays skin
 
 
-def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None, seen=None):
+def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None, seen=None, surface=None):
     """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on. Given
     ``scalp`` (a mask), its Gaussians are the hair segment (channel 3), named ``hair`` as the hair stage names it;
-    ``seen``: how much of each Gaussian shows (all of each where None)."""
+    ``seen``: how much of each Gaussian shows (all of each where None); ``surface``: (binding, face adjacency)."""
     named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin"}  # as conf's segment.semantic
     parts = np.array([named_as.get(r, r) for r in regions], dtype=object)
     channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)  # clustering put the dark strands apart
@@ -168,16 +169,68 @@ def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None
     clusters = np.zeros(len(regions), dtype=np.int32)
     seen = np.ones(len(regions)) if seen is None else seen
     settings = SplitSettings(min_size=min_size, strand_min_opacity=0.0)
-    looks = unlike_skin(colours, seen, regions, settings.grow.contrast)
+    looks = unlike_skin(colours, seen, regions, settings.grow.seed_contrast)
     channels, clusters, named = split_parts(
         channels, clusters, parts, {"beard", "mustache"}, settings, colours, seen, looks_like_hair=looks
     )
     if scalp is not None:
         named["hair"] = (3, 0)
     channels, clusters, unlike = extend_parts(
-        channels, clusters, named, positions, colours, seen, None, regions, settings.grow, min_size
+        channels, clusters, named, positions, colours, seen, None, regions, settings.grow, min_size, surface=surface
     )
     return channels, clusters, {p: k for p, k in named.items() if p not in unlike}
+
+
+BLOND_RGB = (0.90, 0.77, 0.50)  # 22.6 CIELAB units from SKIN_RGB; seen at 0.6 over it, 13.6
+
+
+def test_shading_between_the_growth_and_the_seed_bars_seeds_no_beard_yet_a_beards_edge_as_faint_joins_it():
+    # hysteresis: a seed must stand clearly off the skin (seed_contrast), what it grows into only off it (contrast).
+    # A blond goatee's thin edge strands, seen at 0.6, show as far from the skin as shading does (13.6, between the
+    # bars): joined to the goatee they are beard; alone in the zone they are shading (with one bar, 12.5, a beard)
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    core = (x >= 26) & (x < 34) & (y >= 8) & (y < 16)  # 64 opaque blond strands in the beard zone
+    edge = (x >= 23) & (x < 37) & (y >= 5) & (y < 19) & ~core  # 132 round them, seen at 0.6
+    skin = lab(np.array([SKIN_RGB]))[0]
+    faint = np.linalg.norm(seen_colour(np.array([BLOND_RGB]), np.array([0.6]), skin)[0] - skin)
+    settings = HairSettings()
+    assert settings.contrast < faint < settings.seed_contrast
+    colours[core | edge] = BLOND_RGB
+    seen = np.where(edge, 0.6, 1.0)
+    channels, clusters, named = _split_then_grow(positions, colours, regions, seen=seen)
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    assert (beard == (core | edge)).all(), f"{int((beard & ~(core | edge)).sum())} too many, {int((edge & ~beard).sum())} missing"
+    shading = core | edge  # the same faint Gaussians, no goatee among them
+    seen = np.where(shading, 0.6, 1.0)
+    _, _, named = _split_then_grow(positions, colours, regions, seen=seen)
+    assert "beard" not in named
+
+
+def test_a_strap_over_a_sparse_jaw_grows_along_the_mesh_where_its_strands_lie_farther_apart_than_the_reach():
+    # LAM's jaw holds one Gaussian per vertex, 2-6 mm apart, so a chin strap's strands lie farther apart than the
+    # reach (8 of the head's median spacings): they join along the mesh, Gaussians bound to faces that share a vertex
+    positions, colours, regions, _ = _face(shaved=True)
+    x, y = positions[:, 0] * 1e3, positions[:, 1] * 1e3
+    goatee = (x >= 50) & (y >= 4) & (y < 20)  # at the face's right edge, x = 59 mm
+    colours[goatee] = HAIR_RGB
+    strap = np.stack([np.arange(69, 130, 10) * 1e-3, np.full(7, 12e-3), np.zeros(7)], axis=1)  # 10 mm apart
+    positions = np.vstack([positions, strap])
+    colours = np.vstack([colours, np.tile(HAIR_RGB, (len(strap), 1))])
+    regions = np.concatenate([regions, np.full(len(strap), "skin", dtype=object)])
+    n = len(positions) - len(strap)
+    faces = np.arange(3 * n).reshape(n, 3)  # the face's Gaussians share no vertex: they join by the reach alone
+    start = int(np.flatnonzero(goatee & np.isclose(x, 59) & np.isclose(y, 12))[0])
+    chain = [faces[start, 0]] + list(3 * n + np.arange(len(strap)))  # each strand's face shares a vertex with the last
+    tips = 3 * n + len(strap) + np.arange(len(strap))
+    faces = np.vstack([faces, np.stack([chain[:-1], chain[1:], tips], axis=1)])
+    binding = np.arange(len(positions))
+    on_strap = np.arange(len(positions)) >= n
+    channels, clusters, named = _split_then_grow(positions, colours, regions, surface=(binding, face_adjacency(faces)))
+    beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
+    assert (beard == (goatee.tolist() + [True] * len(strap))).all(), f"{int((on_strap & ~beard).sum())} of the strap missing"
+    channels, clusters, named = _split_then_grow(positions, colours, regions)  # by the reach alone, the strap is cut off
+    assert not ((channels == named["beard"][0]) & (clusters == named["beard"][1]) & on_strap).any()
 
 
 def test_a_pencil_mustache_lying_mostly_in_the_lips_region_is_one_mustache():

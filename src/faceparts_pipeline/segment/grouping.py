@@ -22,6 +22,7 @@ from faceparts_pipeline.segment.region_split import (
     part_names,
     split_parts,
 )
+from faceparts_pipeline.segment.surface import face_adjacency
 
 if TYPE_CHECKING:  # the settings module imports the network (torch); grouping needs only its types
     from faceparts_pipeline.segment.settings import SegmentSettings
@@ -109,7 +110,7 @@ def group_segments(
             opacity,
             elongation=elongation if growing else None,
             min_elongation=semantic.min_elongation,
-            looks_like_hair=unlike_skin(colours, opacity, regions, grow.contrast, visible) if growing else None,
+            looks_like_hair=unlike_skin(colours, opacity, regions, grow.seed_contrast, visible) if growing else None,
             skin=skin_reference(regions),
         )
         if settings.hair.enabled and (np.asarray(regions).astype(str) == "scalp").any():
@@ -121,7 +122,17 @@ def group_segments(
             # the tails of a drooping mustache, where they seeded a beard: before it grows, and where growing joined them
             channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)
             channel, cluster, unlike = extend_parts(
-                channel, cluster, named, world, colours, opacity, shown, regions, grow, settings.min_size
+                channel,
+                cluster,
+                named,
+                world,
+                colours,
+                opacity,
+                shown,
+                regions,
+                grow,
+                settings.min_size,
+                surface=None if binding is None or faces is None else (binding, face_adjacency(faces)),
             )
             named = {p: key for p, key in named.items() if p not in unlike}
             channel, cluster = tails_to_mustache(channel, cluster, named, world, grow)

@@ -44,10 +44,16 @@ class HairSettings:
     """``segment.split.grow``: what a part must look like, and how it grows."""
 
     enabled: bool = setting(True)  # false: zones cut the parts out, nothing grows on
-    # CIELAB units from the skin's look that a hair part, and its growth, must reach; also how far apart a part's look and
-    # the hair's must lie for what both reach to go by look. Chosen on nyx's test-bed styles, checked on p2-1's: holds
-    # only 11.875-13.125 (docs/testbed.md: p2-1's soul patch below, his chin strap on a sparse jaw and a blond mustache above)
+    # CIELAB units from the skin's look that what a part grows into must reach; also how far apart a part's look and the
+    # hair's must lie for what both reach to go by look. Chosen on nyx's test-bed styles, checked on p2-1's: with the
+    # seed at 15, 9.375-15.625 (+-25%) keep every part that reaches 0.7 (docs/testbed.md)
     contrast: float = setting(12.5, gt=0)
+    # ... and that a part's seed in its zone must reach, Gaussian by Gaussian and by its seen-weighted median: a bar above
+    # the growth's, as Canny's hysteresis (a clear seed, then growth through what is fainter but joined to it), so
+    # that shading alone in a zone seeds nothing (p2-1's shaved mustache zone's at 11.25) while a part's fainter edge
+    # still joins it. With the growth at 12.5: 11.875-17.5 (-21% / +17%); at 18.75 nyx's blond full beard's
+    # mustache seeds too little (0.76 -> 0.63)
+    seed_contrast: float = setting(15.0, gt=0)
     parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
     # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
@@ -103,6 +109,21 @@ def reach_graph(positions: np.ndarray, members: np.ndarray, neighbours: int, cap
     rows, cols, d = rows[ok], cols[ok], np.maximum(d[ok], 1e-9)
     graph = coo_matrix((d, (rows, cols)), shape=(n, n)).tocsr()  # one entry per (i, j): kNN lists hold no repeats
     return graph.maximum(graph.T)
+
+
+def surface_graph(positions: np.ndarray, members: np.ndarray, binding: np.ndarray, adjacency: csr_matrix) -> csr_matrix:
+    """Symmetric graph joining members bound to faces that share a vertex (``adjacency``:
+    :func:`~faceparts_pipeline.segment.surface.face_adjacency`), weighted by distance: where the mesh is sparse (LAM's
+    jaw, 2-6 mm between vertices, one Gaussian each) neighbours on the surface lie farther apart than ``reach``."""
+    faces_of = np.asarray(binding, dtype=np.int64)[members]
+    n = len(members)
+    incidence = csr_matrix((np.ones(n), (np.arange(n), faces_of)), shape=(n, adjacency.shape[0]))
+    near = (incidence @ adjacency.astype(np.float64) @ incidence.T).tocoo()
+    ok = near.row != near.col
+    rows, cols = near.row[ok], near.col[ok]
+    points = np.asarray(positions, dtype=np.float64)[members]
+    d = np.maximum(np.linalg.norm(points[rows] - points[cols], axis=1), 1e-9)
+    return coo_matrix((d, (rows, cols)), shape=(n, n)).tocsr()
 
 
 def _radius(points: np.ndarray) -> float:
@@ -282,6 +303,7 @@ def extend_parts(
     regions: np.ndarray,
     settings: HairSettings = HairSettings(),
     min_size: int = 1,
+    surface: tuple[np.ndarray, csr_matrix] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, set[str]]:
     """New ``(channel, cluster)``: each facial-hair part that its zone cut out grows on along the surface through the
     Gaussians that look like it, wherever they lie; and the parts that do not differ in look from the skin.
@@ -289,7 +311,10 @@ def extend_parts(
     A part's looks are the median colours its Gaussians show over the skin (``seen`` opacity), each counted by how much
     it is seen, of those darker than the skin and of those lighter (:func:`part_looks`: a grey beard is both); a
     Gaussian looks like it when it lies at least ``settings.contrast`` from the skin's look and nearer to one of the
-    part's looks than to the skin's, the clothing's and the lips' looks. Parts grow at once and share what
+    part's looks than to the skin's, the clothing's and the lips' looks (the seed, cut out by ``settings.seed_contrast``,
+    stands off the skin by more: hysteresis). The reach graph joins each Gaussian to its nearest look-alikes and,
+    given ``surface`` (each Gaussian's face and the faces' adjacency), to those on faces that share a vertex with its
+    own, where the mesh is sparser than the reach. Parts grow at once and share what
     they reach by nearest part along the reach graph, distance counted in each part's own size (so a drooping
     mustache meeting a goatee splits where they meet, and a full beard's jaw stays beard);
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
@@ -301,7 +326,7 @@ def extend_parts(
     The hair contests what it holds off the scalp by plain distance from the scalp; where a part's looks all lie
     ``settings.contrast`` or more from the hair's (a black chin strap under grey hair), what both reach goes to the
     nearer look instead: clustering files a chin strap's sideburns with the hair, which reaches them first.
-    A grown part whose Gaussians lie, by their seen-weighted median, nearer than ``settings.contrast`` (CIELAB) to the
+    A grown part whose seed lies, by its seen-weighted median, nearer than ``settings.seed_contrast`` (CIELAB) to the
     skin's look, or the hair nearer than ``settings.hair_contrast``, is returned among the unlike ones: shading or a
     bald scalp, not hair.
     """
@@ -351,7 +376,7 @@ def extend_parts(
     # the parts that grow and the hair are judged by their look; the brows are not grown, and keep their own rules
     # (strand_darker, fill-in): judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
     judged = [p for p in hair_parts if p in grown or p == "hair"]
-    bar = {p: settings.hair_contrast if p == "hair" else settings.contrast for p in judged}
+    bar = {p: settings.hair_contrast if p == "hair" else settings.seed_contrast for p in judged}
     unlike = {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < bar[p]}
     if not grown:  # no beard or mustache seeded (a clean-shaven head): nothing grows, the unlike parts are still named
         return channels, clusters, unlike
@@ -365,6 +390,8 @@ def extend_parts(
         looks_like &= to_look[p] < to_reference
         nodes = np.flatnonzero(looks_like | member_of[p])
         graph = reach_graph(positions, nodes, settings.neighbours, reach)
+        if surface is not None:  # and along the mesh, where it is sparser than the reach
+            graph = graph.maximum(surface_graph(positions, nodes, *surface))
         distance[i, nodes] = dijkstra(graph, directed=False, indices=np.flatnonzero(member_of[p][nodes]), min_only=True)
     if "hair" in named and "hair" not in unlike:  # the hair contests what it holds off the scalp, from the scalp
         hair = np.flatnonzero(member_of["hair"])
