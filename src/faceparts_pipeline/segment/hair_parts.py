@@ -59,10 +59,12 @@ class HairSettings:
     # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
     # 10.0, LAM hair 20-21, the demo heads' 34-39; the bar sits between, 7.5 (holds from 4.6 to 10: -39% / +33%)
     hair_contrast: float = setting(7.5, gt=0)
-    # each Gaussian is joined to this many nearest look-alikes (test bed, both heads: 6-8 keep every part that reaches
-    # 0.7; at 4 p2-1's chin strap falls 0.73 -> 0.62) ...
+    # each Gaussian is joined to this many nearest look-alikes (test bed, both heads: 4-8 keep every part that reaches
+    # 0.7 now that the growth also follows the mesh; by the reach alone, at 4 p2-1's chin strap fell 0.73 -> 0.62) ...
     neighbours: int = code_only(6, ge=1)
-    reach: float = code_only(8.0, gt=0)  # ... no farther than this many of the avatar's median spacings (holds 8-10)
+    # ... no farther than this many of the avatar's median spacings (holds 8-10; at 6 p2-1's pencil mustache's seed
+    # falls apart into pieces, and the smaller are left out: 0.81 -> 0.65)
+    reach: float = code_only(8.0, gt=0)
     # Gaussians no view shows this much of (inner surfaces) are never taken, nor looked at for the skin's, clothing's and
     # lips' looks (test bed: 0.075-0.125 keep every part that reaches 0.7; the largest move p2-1's bald variant's
     # goatee, 0.56 -> 0.48 at 0.125)
