@@ -300,7 +300,7 @@ def test_a_faint_stroke_of_shading_beside_a_small_soul_patch_is_not_its_beard_ho
     colours[patch | stroke] = HAIR_RGB
     seen = np.where(stroke, 0.25, 1.0)
     shown = seen_colour(colours[stroke], seen[stroke], lab(np.array([SKIN_RGB]))[0])
-    assert np.linalg.norm(shown - lab(np.array([SKIN_RGB]))[0], axis=1).min() > HairSettings().contrast  # unlike skin
+    assert np.linalg.norm(shown - lab(np.array([SKIN_RGB]))[0], axis=1).min() > HairSettings().seed_contrast  # it seeds
     assert stroke.sum() == 2 * patch.sum()
     channels, clusters, named = _split_then_grow(positions, colours, regions, seen=seen)
     beard = (channels == named["beard"][0]) & (clusters == named["beard"][1])
