@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from faceparts_pipeline.parameters import from_mapping
-from faceparts_pipeline.segment.hair_parts import HairSettings, extend_parts, lab, reach_graph, seen_colour, unlike_skin
+from faceparts_pipeline.segment.hair_parts import (
+    HairSettings,
+    extend_parts,
+    lab,
+    reach_graph,
+    seen_colour,
+    tails_to_mustache,
+    unlike_skin,
+)
 from faceparts_pipeline.segment.region_split import SplitSettings, split_parts
 from faceparts_pipeline.segment.surface import face_adjacency
 
@@ -158,7 +166,8 @@ def test_a_blond_beard_lighter_than_the_skin_seeds_the_beard_where_the_darker_ru
 
 
 def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None, seen=None, surface=None):
-    """The real order on a flat face: the zones' split (beard and mustache by look), then the parts grow on. Given
+    """The real order on a flat face (as ``grouping``): the zones' split (beard and mustache by look), a drooping
+    mustache's tails that seeded a beard join it, then the parts grow on (and tails join again). Given
     ``scalp`` (a mask), its Gaussians are the hair segment (channel 3), named ``hair`` as the hair stage names it;
     ``seen``: how much of each Gaussian shows (all of each where None); ``surface``: (binding, face adjacency)."""
     named_as = {"mustache_zone": "mustache", "beard_zone": "beard", "nose": "skin"}  # as conf's segment.semantic
@@ -175,10 +184,13 @@ def _split_then_grow(positions, colours, regions, min_size: int = 10, scalp=None
     )
     if scalp is not None:
         named["hair"] = (3, 0)
+    channels, clusters = tails_to_mustache(channels, clusters, named, positions, settings.grow)
     channels, clusters, unlike = extend_parts(
         channels, clusters, named, positions, colours, seen, None, regions, settings.grow, min_size, surface=surface
     )
-    return channels, clusters, {p: k for p, k in named.items() if p not in unlike}
+    named = {p: k for p, k in named.items() if p not in unlike}
+    channels, clusters = tails_to_mustache(channels, clusters, named, positions, settings.grow)
+    return channels, clusters, named
 
 
 BLOND_RGB = (0.90, 0.77, 0.50)  # 22.6 CIELAB units from SKIN_RGB; seen at 0.6 over it, 13.6
@@ -411,3 +423,14 @@ def test_a_black_chin_strap_up_to_grey_hair_is_all_beard_and_the_hair_stays_hair
     hair = (channels == named["hair"][0]) & (clusters == named["hair"][1])
     assert (beard == strap).all(), f"{int((beard & ~strap).sum())} too many, {int((strap & ~beard).sum())} missing"
     assert hair[scalp].all()
+
+
+def test_a_horseshoes_tails_that_were_the_whole_beard_seed_make_one_mustache_and_no_beard():
+    # the tails run down into the beard zone and seed a "beard" there, which hangs off the mustache and joins it whole:
+    # no beard is left to grow (it raised KeyError: 'beard' on lam_nyx's horseshoe at a reach of 11.25)
+    positions, colours, regions, truth = _face(droop=True)
+    assert (truth & (regions == "beard_zone")).sum() >= 10  # the tails do seed a beard of the segments' smallest size
+    channels, clusters, named = _split_then_grow(positions, colours, regions)
+    assert "beard" not in named
+    mustache = (channels == named["mustache"][0]) & (clusters == named["mustache"][1])
+    assert (mustache == truth).all(), f"{int((mustache & ~truth).sum())} too many, {int((truth & ~mustache).sum())} missing"

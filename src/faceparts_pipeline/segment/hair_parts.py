@@ -344,6 +344,10 @@ def extend_parts(
         return channels, clusters, set()
     skin, shows, to_reference = looks
     member_of = {p: (channels == named[p][0]) & (clusters == named[p][1]) for p in named}
+    # a grown part whose seed is gone (a horseshoe's tails were the whole beard seed, and joined the mustache) names
+    # nothing: it is left out of the growth and returned among the unlike parts
+    empty = {p for p in grown if not member_of[p].any()}
+    grown = [p for p in grown if p not in empty]
     reach = settings.reach * spacing(positions)
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)  # each Gaussian counted by how much it is seen
     for p in grown:  # the seed's pieces that weigh less, apart from the part, are not it: one unnamed segment
@@ -379,7 +383,7 @@ def extend_parts(
     # (strand_darker, fill-in): judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
     judged = [p for p in hair_parts if p in grown or p == "hair"]
     bar = {p: settings.hair_contrast if p == "hair" else settings.seed_contrast for p in judged}
-    unlike = {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < bar[p]}
+    unlike = empty | {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < bar[p]}
     if not grown:  # no beard or mustache seeded (a clean-shaven head): nothing grows, the unlike parts are still named
         return channels, clusters, unlike
     distance = np.full((len(grown), len(positions)), np.inf)
