@@ -62,8 +62,9 @@ class HairSettings:
     # each Gaussian is joined to this many nearest look-alikes (test bed, both heads: 4-8 keep every part that reaches
     # 0.7 now that the growth also follows the mesh; by the reach alone, at 4 p2-1's chin strap fell 0.73 -> 0.62) ...
     neighbours: int = code_only(6, ge=1)
-    # ... no farther than this many of the avatar's median spacings (holds 8-10; at 6 p2-1's pencil mustache's seed
-    # falls apart into pieces, and the smaller are left out: 0.81 -> 0.65)
+    # ... no farther than this many of the avatar's median spacings (test bed, all 44 variants: 6.75-12.5 keep every part
+    # that reaches 0.7, -16% / +56%; at 6 p2-1's pencil mustache's seed falls apart into pieces, and the smaller are left
+    # out: 0.81 -> 0.65. At the window's middle, 9, his own goatee falls 0.42 -> 0.38 and the seed's bar holds less)
     reach: float = code_only(8.0, gt=0)
     # Gaussians no view shows this much of (inner surfaces) are never taken, nor looked at for the skin's, clothing's and
     # lips' looks (test bed: 0.075-0.125 keep every part that reaches 0.7; the largest move p2-1's bald variant's
