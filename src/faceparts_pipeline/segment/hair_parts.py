@@ -331,7 +331,8 @@ def extend_parts(
     nearer look instead: clustering files a chin strap's sideburns with the hair, which reaches them first.
     A grown part whose seed lies, by its seen-weighted median, nearer than ``settings.seed_contrast`` (CIELAB) to the
     skin's look, or the hair nearer than ``settings.hair_contrast``, is returned among the unlike ones: shading or a
-    bald scalp, not hair.
+    bald scalp, not hair; so is a grown part with no Gaussian left (a horseshoe's tails that were its beard's whole
+    seed, moved into the mustache by :func:`tails_to_mustache`).
     """
     channels, clusters = np.asarray(channels).astype(np.int32).copy(), np.asarray(clusters).astype(np.int32).copy()
     positions = np.asarray(positions, dtype=np.float64)
