@@ -50,7 +50,7 @@ segment:
       enabled: true
       seed_contrast: 15.0   # CIELAB units from the skin a beard's or mustache's seed in its zone must reach ...
       contrast: 12.5        # ... and what it grows into (a lower bar: hysteresis, so shading alone seeds nothing)
-      parts: [mustache, beard]  # the parts that grow on
+      parts: [mustache, beard, left_eyebrow, right_eyebrow]  # the parts that grow on (the brows from what strand_darker keeps)
       hair_contrast: 7.5    # CIELAB units from the skin the hair must reach to be named hair (a bald scalp is skin)
     fill_in:                # DEPARTURE: a part takes what the face's renders show where it draws
       enabled: true

@@ -434,3 +434,79 @@ def test_a_horseshoes_tails_that_were_the_whole_beard_seed_make_one_mustache_and
     assert "beard" not in named
     mustache = (channels == named["mustache"][0]) & (clusters == named["mustache"][1])
     assert (mustache == truth).all(), f"{int((mustache & ~truth).sum())} too many, {int((truth & ~mustache).sum())} missing"
+
+
+def _brow_face():
+    """A flat forehead on a 1 mm grid: MediaPipe's left-brow outline a strip (y 30-36 mm, x 10-40), the eye below it,
+    the forehead above, a scalp along the top (y >= 54) whose hair is its own segment (channel 3); also x, y in mm."""
+    xs, ys = np.meshgrid(np.arange(60) * 1e-3, np.arange(60) * 1e-3)
+    positions = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], axis=1)
+    x, y = xs.ravel() * 1e3, ys.ravel() * 1e3
+    regions = np.full(len(positions), "skin", dtype=object)
+    regions[y >= 40] = "forehead"
+    regions[y >= 54] = "scalp"
+    regions[(y >= 30) & (y < 36) & (x >= 10) & (x < 40)] = "left_brow"
+    regions[(y >= 16) & (y < 24) & (x >= 14) & (x < 36)] = "left_eye"
+    colours = np.tile(SKIN_RGB, (len(positions), 1))
+    colours[regions == "scalp"] = HAIR_RGB
+    return positions, colours, regions, x, y
+
+
+def _brow_split_then_grow(positions, colours, regions, settings: SplitSettings, fringe=None, seen=None):
+    """``grouping``'s order on the brow face: the brow zone's dark Gaussians (the strand rules: darker than the skin)
+    make the brow, the scalp's (and a ``fringe`` mask's) are the hair, the eye is its own part, then the parts grow on."""
+    named_as = {"left_brow": "left_eyebrow", "left_eye": "left_eye", "scalp": "hair"}
+    parts = np.array([named_as.get(r, "skin") for r in regions], dtype=object)
+    channels = np.where(colours.mean(axis=1) < 0.4, 1, 0).astype(np.int32)
+    channels[regions == "scalp"] = 3
+    clusters = np.zeros(len(regions), dtype=np.int32)
+    seen = np.ones(len(regions)) if seen is None else seen
+    channels, clusters, named = split_parts(channels, clusters, parts, {"left_eyebrow"}, settings, colours, seen)
+    hair = (regions == "scalp") | (False if fringe is None else fringe)
+    channels[hair], clusters[hair] = 3, 0
+    named["hair"] = (3, 0)
+    channels, clusters, unlike = extend_parts(
+        channels, clusters, named, positions, colours, seen, None, regions, settings.grow, settings.min_size
+    )
+    return channels, clusters, {p: k for p, k in named.items() if p not in unlike}
+
+
+def test_a_thick_brow_past_its_outline_is_all_brow_and_leaves_the_fringe_and_the_eye_alone():
+    # a brow thicker than MediaPipe's contour lies above and below the outline; the zone alone cut it in half (the
+    # unseen head's thick brows: half of each in another segment). A fringe strand hangs from the scalp to touch it,
+    # dark as the brow, and the eye's dark iris lies just below: those stay the hair's and the eye's
+    positions, colours, regions, x, y = _brow_face()
+    brow = (x >= 8) & (x < 42) & (y >= 26) & (y < 42)
+    fringe = (x >= 48) & (x < 52) & (y >= 38) & (y < 54)  # joined to the scalp, its lower end beside the brow's tail
+    brow_tail = (x >= 42) & (x < 48) & (y >= 36) & (y < 40)
+    iris = regions == "left_eye"
+    colours[brow | brow_tail | fringe | iris] = HAIR_RGB
+    brow |= brow_tail
+    settings = SplitSettings(min_size=10, strand_min_opacity=0.0)
+    channels, clusters, named = _brow_split_then_grow(positions, colours, regions, settings, fringe)
+    named_brow = (channels == named["left_eyebrow"][0]) & (clusters == named["left_eyebrow"][1])
+    too_many, missing = int((named_brow & ~brow).sum()), int((brow & ~named_brow).sum())
+    assert (named_brow == brow).all(), f"{too_many} too many, {missing} missing"
+    assert ((channels == 3) & (clusters == 0))[fringe].all()  # the fringe is still the hair's
+    zone_only = SplitSettings(min_size=10, strand_min_opacity=0.0, grow=HairSettings(parts=("mustache", "beard")))
+    channels, clusters, named = _brow_split_then_grow(positions, colours, regions, zone_only, fringe)
+    cut = (channels == named["left_eyebrow"][0]) & (clusters == named["left_eyebrow"][1])
+    assert cut.sum() < 0.5 * brow.sum()  # without the growth the outline cuts the brow
+
+
+def test_a_faint_natural_brow_keeps_what_its_strand_rules_took_and_takes_no_shading():
+    # nyx's faint brows show, over the skin, nearer to it than the seed's bar: judged by their look as the beard is,
+    # they fell out. The brows are not judged, and the shading beside them does not join them
+    positions, colours, regions, x, y = _brow_face()
+    brow = (regions == "left_brow") & ((np.round(x) + np.round(y)) % 2 == 0)
+    shading = (x >= 10) & (x < 40) & (y >= 36) & (y < 39)
+    colours[brow] = HAIR_RGB
+    colours[shading] = (0.78, 0.62, 0.53)
+    seen = np.where(brow, 0.2, 1.0)  # sparse, translucent strands
+    skin = lab(np.array([SKIN_RGB]))[0]
+    shown = np.linalg.norm(seen_colour(colours[brow], seen[brow], skin) - skin, axis=1)
+    assert (shown < HairSettings().seed_contrast).all()  # judged by its look, no brow
+    settings = SplitSettings(min_size=10, strand_min_opacity=0.0)
+    channels, clusters, named = _brow_split_then_grow(positions, colours, regions, settings, seen=seen)
+    named_brow = (channels == named["left_eyebrow"][0]) & (clusters == named["left_eyebrow"][1])
+    assert (named_brow == brow).all()

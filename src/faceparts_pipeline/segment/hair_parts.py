@@ -29,6 +29,7 @@ log = logging.getLogger(__name__)
 
 HAIR_PARTS = ("hair", "left_eyebrow", "right_eyebrow", "mustache", "beard")  # named only where they look unlike skin
 SKIN_REFERENCE = ("nose", "forehead")  # skin no beard covers (and a fringe mostly leaves bare)
+BROWS = ("left_eyebrow", "right_eyebrow")
 NEVER_HAIR = ("left_eye", "right_eye")  # lashes and irises are the eye's
 REFERENCE_ZONES = {"skin": SKIN_REFERENCE, "clothing": ("clothing",), "lips": ("lips",)}  # what hair is told from
 # where a grown part never grows: no beard covers the nose (MediaPipe's nose reaches down to where a mustache starts:
@@ -54,7 +55,10 @@ class HairSettings:
     # still joins it. With the growth at 12.5: 11.875-17.5 (-21% / +17%); at 18.75 nyx's blond full beard's
     # mustache seeds too little (0.76 -> 0.63)
     seed_contrast: float = setting(15.0, gt=0)
-    parts: tuple[str, ...] = setting(("mustache", "beard"))  # the parts that grow on
+    # the parts that grow on: the beard and mustache from a seed cut by its look, the brows from what the strand rules
+    # keep (strand_darker), never into the hair (test bed: thick, bushy and joined brows 0.73-0.97 -> 0.90-0.99, and
+    # every one of the 88 brows >= 0.7; grown from a seed cut by look, nyx's faint brows fell to 0.58-0.68)
+    parts: tuple[str, ...] = setting(("mustache", "beard", "left_eyebrow", "right_eyebrow"))
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
     # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
     # 10.0, LAM hair 20-21, the demo heads' 34-39; the bar sits between, 7.5 (holds from 4.6 to 10: -39% / +33%)
@@ -322,7 +326,9 @@ def extend_parts(
     mustache meeting a goatee splits where they meet, and a full beard's jaw stays beard);
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
     collar), never from the eyes or another facial-hair part, and a beard never from the nose; a mustache takes a
-    cheek only where no beard reaches it (a full beard covers the cheeks). A seed keeps only its
+    cheek only where no beard reaches it (a full beard covers the cheeks). A brow grows from what the strand rules kept
+    in its zone, is never judged by its look (nor trimmed to its main pieces) and never takes from the hair: a fringe
+    strand as dark as the brow is the hair's. A seed keeps only its
     main pieces (``settings.piece_share``, each weighed by how much its Gaussians are seen): what else is dark in
     the zone, apart from them, is not the part (a faint stroke of shading however many Gaussians it holds), nor is
     a strand hanging into the zone from the hair unless it outweighs the pieces apart from the hair (:func:`main_pieces`).
@@ -353,6 +359,8 @@ def extend_parts(
     reach = settings.reach * spacing(positions)
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)  # each Gaussian counted by how much it is seen
     for p in grown:  # the seed's pieces that weigh less, apart from the part, are not it: one unnamed segment
+        if p in BROWS:
+            continue
         kept = main_pieces(
             positions, member_of[p], reach, settings.neighbours, settings.piece_share, member_of.get("hair"), weight
         )
@@ -377,16 +385,19 @@ def extend_parts(
     contrast = np.linalg.norm(shows - skin, axis=1)
     hair_parts = [p for p in named if p in HAIR_PARTS and member_of[p].any()]
     # a part's looks: the medians of what its Gaussians show, each counted by how much it is seen (a hidden one barely),
-    # on either side of the skin's lightness: a grey beard is dark and white strands
-    seeds = np.any([member_of[p] for p in grown], axis=0) if grown else np.zeros(len(regions), dtype=bool)
-    sides = lightness_sides(shows, weight, seeds, skin, settings.piece_share)
-    looks_of = {p: part_looks(shows, weight, member_of[p], skin, sides) for p in grown if p in hair_parts}
-    # the parts that grow and the hair are judged by their look; the brows are not grown, and keep their own rules
-    # (strand_darker, fill-in): judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
-    judged = [p for p in hair_parts if p in grown or p == "hair"]
+    # on either side of the skin's lightness: a grey beard is dark and white strands (the beard and mustache pooled, and
+    # the brows apart: dark brows over a blond beard are not a side of the beard)
+    looks_of = {}
+    for group in ([p for p in grown if p not in BROWS], [p for p in grown if p in BROWS]):
+        seeds = np.any([member_of[p] for p in group], axis=0) if group else np.zeros(len(regions), dtype=bool)
+        sides = lightness_sides(shows, weight, seeds, skin, settings.piece_share)
+        looks_of.update({p: part_looks(shows, weight, member_of[p], skin, sides) for p in group if p in hair_parts})
+    # the beard, the mustache and the hair are judged by their look; the brows keep their own rules (strand_darker,
+    # fill-in) and only grow: judged so, nyx's faint brows fell out as "unlike" at contrast 12.5
+    judged = [p for p in hair_parts if (p in grown and p not in BROWS) or p == "hair"]
     bar = {p: settings.hair_contrast if p == "hair" else settings.seed_contrast for p in judged}
     unlike = empty | {p for p in judged if weighted_median(contrast[member_of[p]], weight[member_of[p]]) < bar[p]}
-    if not grown:  # no beard or mustache seeded (a clean-shaven head): nothing grows, the unlike parts are still named
+    if not grown:  # no beard, mustache or brow seeded: nothing grows, the unlike parts are still named
         return channels, clusters, unlike
     distance = np.full((len(grown), len(positions)), np.inf)
     to_look = {}  # per grown part: how far each Gaussian's look lies from the nearest of the part's looks
@@ -394,6 +405,8 @@ def extend_parts(
         if p in unlike:
             continue
         looks_like = open_to & ~np.isin(regions, BARE_OF.get(p, ())) & (contrast >= settings.contrast)
+        if p in BROWS and "hair" in member_of:
+            looks_like &= ~member_of["hair"]
         to_look[p] = np.min(np.linalg.norm(shows[:, None, :] - looks_of[p][None], axis=2), axis=1)
         looks_like &= to_look[p] < to_reference
         nodes = np.flatnonzero(looks_like | member_of[p])

@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from faceparts_pipeline.parameters import code_only, setting
 from faceparts_pipeline.segment.cluster import NOISE
-from faceparts_pipeline.segment.hair_parts import HairSettings, reach_graph, spacing
+from faceparts_pipeline.segment.hair_parts import BROWS, HairSettings, reach_graph, spacing
 
 log = logging.getLogger(__name__)
 SKIN = "skin"
@@ -158,8 +158,9 @@ def split_parts(
     ``exclude`` marks Gaussians no region part takes. Given ``elongation`` (longest / second axis per Gaussian), a
     strand splat (>= ``min_elongation``) may come from the skin's channel too: drawn hair is hair whatever its channel.
     Given ``looks_like_hair`` (:func:`~faceparts_pipeline.segment.hair_parts.unlike_skin`), the parts that grow on
-    (``settings.grow.parts``: beard, mustache) take only those Gaussians in place of the darker rule: a blond or grey
-    beard is lighter than the skin, or about as light, and differs from it all the same. ``skin`` marks the Gaussians
+    (``settings.grow.parts``) but the brows, i.e. the beard and mustache, take only those Gaussians in place of the
+    darker rule: a blond or grey beard is lighter than the skin, or about as light, and differs from it all the same
+    (the brows keep the darker rule and grow on from what it keeps). ``skin`` marks the Gaussians
     whose luminance is the skin's for the darker rule (:func:`~faceparts_pipeline.segment.hair_parts.skin_reference`);
     None: every Gaussian of the skin part.
     """
@@ -176,7 +177,7 @@ def split_parts(
         take = (parts == part) & (clusters != NOISE)
         if exclude is not None:
             take &= ~exclude
-        by_look = looks_like_hair is not None and part in settings.grow.parts
+        by_look = looks_like_hair is not None and part in settings.grow.parts and part not in BROWS
         # a strand part is told from the skin by its look where there is a rule for it; only without one by its channel
         # (unless drawn as a strand): the network files a few dark, opaque brow Gaussians with the skin, and which ones
         # changes from one training to the next (p2-1's right brow 0.63-0.76 over test-bed variants whose brows are the
