@@ -56,7 +56,7 @@ class HairSettings:
     # mustache seeds too little (0.76 -> 0.63)
     seed_contrast: float = setting(15.0, gt=0)
     # the parts that grow on: the beard and mustache from a seed cut by its look, the brows from what the strand rules
-    # keep (strand_darker), never into the hair (test bed: thick, bushy and joined brows 0.73-0.97 -> 0.90-0.99, and
+    # keep (strand_darker), never into the hair (test bed: thick, bushy and joined brows 0.73-0.97 -> 0.91-1.00, and
     # every one of the 88 brows >= 0.7; grown from a seed cut by look, nyx's faint brows fell to 0.58-0.68)
     parts: tuple[str, ...] = setting(("mustache", "beard", "left_eyebrow", "right_eyebrow"))
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
@@ -327,8 +327,8 @@ def extend_parts(
     they take from the lips, the clothing and the hair off the scalp (a mustache over the lip, a goatee over the
     collar), never from the eyes or another facial-hair part, and a beard never from the nose; a mustache takes a
     cheek only where no beard reaches it (a full beard covers the cheeks). A brow grows from what the strand rules kept
-    in its zone, is never judged by its look (nor trimmed to its main pieces) and never takes from the hair: a fringe
-    strand as dark as the brow is the hair's. A seed keeps only its
+    in its zone (its main pieces, as a seed keeps), is never judged by its look and never takes from the hair: a
+    fringe strand as dark as the brow is the hair's. A seed keeps only its
     main pieces (``settings.piece_share``, each weighed by how much its Gaussians are seen): what else is dark in
     the zone, apart from them, is not the part (a faint stroke of shading however many Gaussians it holds), nor is
     a strand hanging into the zone from the hair unless it outweighs the pieces apart from the hair (:func:`main_pieces`).
@@ -359,8 +359,6 @@ def extend_parts(
     reach = settings.reach * spacing(positions)
     weight = np.clip(np.asarray(seen, dtype=np.float64), 1e-6, 1.0)  # each Gaussian counted by how much it is seen
     for p in grown:  # the seed's pieces that weigh less, apart from the part, are not it: one unnamed segment
-        if p in BROWS:
-            continue
         kept = main_pieces(
             positions, member_of[p], reach, settings.neighbours, settings.piece_share, member_of.get("hair"), weight
         )
