@@ -57,7 +57,7 @@ class HairSettings:
     seed_contrast: float = setting(15.0, gt=0)
     # the parts that grow on: the beard and mustache from a seed cut by its look, the brows from what the strand rules
     # keep (strand_darker), never into the hair (test bed: thick, bushy and joined brows 0.73-0.97 -> 0.91-1.00, and
-    # every one of the 88 brows >= 0.7; grown from a seed cut by look, nyx's faint brows fell to 0.58-0.68)
+    # every one of the 88 brows >= 0.73; from a seed cut by look, as the beard's, nyx's faint brows fell to 0.25-0.68)
     parts: tuple[str, ...] = setting(("mustache", "beard", "left_eyebrow", "right_eyebrow"))
     # the hair is named hair only where, by its seen-weighted median, it differs from the skin by this (a bald scalp is
     # skin): bald LAM scalps lie 4.1 / 4.6 from their skin, the lightest hair seen (the tiny plain-3DGS demo capture)
